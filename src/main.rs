@@ -1,5 +1,6 @@
 //! `slosh`: partitioned co-simulation of a rolling sloshing tank (SPHERIC Test 9).
 
+mod analyse;
 mod bench;
 mod benchmark;
 mod build;
@@ -112,6 +113,26 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// The liquid's moment and the roll's energy budget per time window, for the
+    /// case's measured roll (moment inferred through its roll model) and for runs:
+    /// writes analysis.csv, analysis.json and analysis.png.
+    Analyse {
+        /// The case file (JSON) whose roll model, mass motion and reference are used.
+        case: PathBuf,
+        /// A run's output folder (with timeseries.csv); repeat for several runs
+        /// [default: results/<case name>/ if it holds a run].
+        #[arg(long = "run", value_name = "DIR")]
+        runs: Vec<PathBuf>,
+        /// Window length [s].
+        #[arg(long, default_value_t = 4.0)]
+        window: f64,
+        /// Output folder [default: results/<case name>/analysis/].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a case value, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Validate a case file (and the files it names) without running it.
     Check {
         /// The case file (JSON).
@@ -218,6 +239,18 @@ fn real_main() -> Result<()> {
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&rows)?)?;
             }
+            Ok(())
+        }
+        Command::Analyse { case, mut runs, window, out, overrides } => {
+            let c = case::Case::load_with(&case, &overrides)?;
+            let own = PathBuf::from("results").join(&c.name);
+            if runs.is_empty() && own.join("timeseries.csv").is_file() {
+                runs.push(own.clone());
+            }
+            let out = out.unwrap_or_else(|| own.join("analysis"));
+            let rows = analyse::analyse(&c, &runs, window, &out)?;
+            print!("{}", analyse::table(&rows));
+            println!("outputs in {}", out.display());
             Ok(())
         }
         Command::Check { case, overrides } => {

@@ -24,6 +24,11 @@ pub fn register_font() {
 
 const COLORS: [RGBColor; 5] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14)];
 
+/// The `k`-th line colour of the plots.
+pub fn color(k: usize) -> RGBColor {
+    COLORS[k % COLORS.len()]
+}
+
 /// Draws roll angle [deg] against time for several runs and an optional measured record.
 pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference: Option<(String, &RollHistory)>) -> Result<()> {
     register_font();

@@ -8,6 +8,8 @@
 //!   moving mass, linear damping and Coulomb dry friction with true stick and slip.
 //! * [`LinearRoll`]: a linear mass-spring-damper in roll, with a closed-form solution,
 //!   that plugs into the same slot.
+//! * [`RollParams::inferred_moment`], [`RollParams::energy`], [`RollParams::powers`]:
+//!   the roll model read backwards and its energy budget, for analysing a roll history.
 //! * [`MassMotion`]: the laws that move the mass along its rail (tabulated, sinusoid,
 //!   fixed).
 //!
@@ -15,6 +17,7 @@
 //! `phi` counter-clockwise positive, the rotation axis O at the origin.
 #![deny(missing_docs)]
 
+mod budget;
 mod error;
 mod linear_roll;
 mod mass_motion;
@@ -22,6 +25,7 @@ mod model;
 mod rk4;
 mod spheric_roll;
 
+pub use budget::{local_quadratic_derivatives, EquivalentLinear, RollPowers};
 pub use error::StructureError;
 pub use linear_roll::{LinearRoll, LinearRollParams};
 pub use mass_motion::{read_csv_columns, MassMotion, MassState, Sinusoid, Still, Tabulated, TableColumns};

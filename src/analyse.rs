@@ -1,0 +1,271 @@
+//! `slosh analyse`: the liquid's moment and the roll's energy budget, window by window,
+//! for runs and for the case's measured roll.
+//!
+//! For each time window and each source it gives the roll's amplitude, the equivalent
+//! linear stiffness and damping of the liquid's moment (a least-squares fit
+//! `Q ~ offset - k phi - c phi'`, [`EquivalentLinear`]) and the works on the roll: the
+//! liquid's, the moving mass's and the bearing friction's, with the change of the
+//! roll's energy they must add up to ([`slosh_structure::RollParams::powers`]). The
+//! measured roll has no moment of its own: the moment is inferred by reading the
+//! case's roll model backwards ([`slosh_structure::RollParams::inferred_moment`]), with
+//! the rates from local least-squares parabolas over +-0.05 s of the record. So the
+//! inferred figures carry the roll model's own error, which its empty tank measures
+//! (within 0.5 deg RMS of the measured empty roll over 30 s).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{anyhow, bail, Context, Result};
+use plotters::prelude::*;
+use slosh_structure::{local_quadratic_derivatives, EquivalentLinear, MassMotion, RollParams};
+
+use crate::case::{Case, StructureConfig};
+use crate::reference::RollHistory;
+
+/// Half-width of the derivative window on the measured record [s].
+const DERIVATIVE_HALF_WINDOW: f64 = 0.05;
+
+/// A roll history with the liquid's moment on it.
+#[derive(Clone, Debug)]
+pub struct MomentSeries {
+    /// Label in tables and plots.
+    pub label: String,
+    /// Times [s].
+    pub t: Vec<f64>,
+    /// Roll [rad].
+    pub phi: Vec<f64>,
+    /// Roll rate [rad/s].
+    pub phi_dot: Vec<f64>,
+    /// The liquid's moment on the tank [N m].
+    pub q: Vec<f64>,
+}
+
+/// The figures of one source over one window.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct WindowFigures {
+    /// The source's label.
+    pub source: String,
+    /// Window start [s].
+    pub t_start: f64,
+    /// Window end [s].
+    pub t_end: f64,
+    /// Largest |phi| in the window [deg].
+    pub amplitude_deg: f64,
+    /// Equivalent stiffness of the liquid's moment, restoring positive [N m/rad].
+    pub stiffness_nm_rad: f64,
+    /// Equivalent damping, dissipative positive [N m s/rad].
+    pub damping_nm_s_rad: f64,
+    /// RMS of the moment's part that the linear fit leaves [N m].
+    pub residual_rms_nm: f64,
+    /// Work of the liquid's moment on the roll [J] (negative: the liquid takes energy).
+    pub work_liquid_j: f64,
+    /// Work of the moving mass on the roll [J].
+    pub work_drive_j: f64,
+    /// Work of the bearing friction [J].
+    pub work_friction_j: f64,
+    /// Change of the roll's energy over the window [J].
+    pub energy_change_j: f64,
+    /// `energy_change - (work_liquid + work_drive + work_friction)` [J].
+    pub balance_error_j: f64,
+}
+
+/// The roll model and mass motion of a case (which must use the SPHERIC roll model).
+fn roll_model(case: &Case) -> Result<(RollParams, Arc<dyn MassMotion>)> {
+    match &case.structure {
+        StructureConfig::SphericRoll { params, mass_motion, .. } => Ok((*params, crate::build::mass_motion(case, mass_motion)?)),
+        _ => bail!("structure.model: `slosh analyse` needs the case's `spheric_roll` model (its parameters and mass motion make the budget)"),
+    }
+}
+
+/// The moment inferred from the case's measured roll through its roll model, or
+/// `None` when the case names no reference.
+pub fn inferred_from_reference(case: &Case) -> Result<Option<MomentSeries>> {
+    let Some(r) = &case.reference else { return Ok(None) };
+    let (params, motion) = roll_model(case)?;
+    let h = RollHistory::load(case, r)?;
+    let n = h.t.len();
+    if n < 3 {
+        bail!("reference `{}`: too few samples", r.file.display());
+    }
+    let dt = (h.t[n - 1] - h.t[0]) / (n - 1) as f64;
+    if h.t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-3 * dt) {
+        bail!("reference `{}`: the times must be uniformly spaced to differentiate the roll", r.file.display());
+    }
+    let half = (DERIVATIVE_HALF_WINDOW / dt).round().max(1.0) as usize;
+    let phi: Vec<f64> = h.phi_deg.iter().map(|p| p.to_radians()).collect();
+    let (d1, d2) = local_quadratic_derivatives(&phi, dt, half).with_context(|| format!("reference `{}`", r.file.display()))?;
+    // The one-sided parabolas at the ends are left out.
+    let keep = half..n.saturating_sub(half);
+    let q = keep.clone().map(|i| params.inferred_moment(&motion.at(h.t[i]), phi[i], d1[i], d2[i])).collect();
+    Ok(Some(MomentSeries {
+        label: format!("{} (moment inferred)", r.label.clone().unwrap_or_else(|| r.column.clone())),
+        t: h.t[keep.clone()].to_vec(),
+        phi: phi[keep.clone()].to_vec(),
+        phi_dot: d1[keep].to_vec(),
+        q,
+    }))
+}
+
+/// A run's `timeseries.csv` in `dir`.
+pub fn run_series(dir: &Path) -> Result<MomentSeries> {
+    let file = dir.join("timeseries.csv");
+    if !file.is_file() {
+        bail!("run `{}` has no timeseries.csv", dir.display());
+    }
+    let mut c = crate::common_columns(&file, &["t_s", "phi_rad", "phi_dot_rad_s", "q_fluid_nm"])?;
+    let q = c.pop().unwrap_or_default();
+    let phi_dot = c.pop().unwrap_or_default();
+    let phi = c.pop().unwrap_or_default();
+    let t = c.pop().unwrap_or_default();
+    if let Some(i) = (0..t.len()).find(|&i| !(t[i].is_finite() && phi[i].is_finite() && phi_dot[i].is_finite() && q[i].is_finite())) {
+        bail!("`{}`, line {}: a value is missing or not a number", file.display(), i + 2);
+    }
+    let label = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
+    Ok(MomentSeries { label, t, phi, phi_dot, q })
+}
+
+/// The trapezoidal integral of `f(i)` over the samples `range` of times `t`.
+fn trapezoid(t: &[f64], range: std::ops::Range<usize>, f: impl Fn(usize) -> f64) -> f64 {
+    let mut s = 0.0;
+    for i in range.start + 1..range.end {
+        s += 0.5 * (t[i] - t[i - 1]) * (f(i) + f(i - 1));
+    }
+    s
+}
+
+/// The figures of `s` over windows of `window` seconds from its first sample, with the
+/// budget from the case's roll model.
+pub fn windows(s: &MomentSeries, params: &RollParams, motion: &dyn MassMotion, window: f64) -> Vec<WindowFigures> {
+    let mut out = Vec::new();
+    let (Some(&first), Some(&last)) = (s.t.first(), s.t.last()) else { return out };
+    let mut a = (first / window).floor() * window;
+    while a < last - 1e-9 {
+        let b = a + window;
+        let lo = s.t.partition_point(|&x| x < a - 1e-9);
+        let hi = s.t.partition_point(|&x| x <= b + 1e-9);
+        a = b;
+        if hi < lo + 3 {
+            continue;
+        }
+        let r = lo..hi;
+        let Some(fit) = EquivalentLinear::fit(&s.phi[r.clone()], &s.phi_dot[r.clone()], &s.q[r.clone()]) else { continue };
+        let res = r.clone().map(|i| s.q[i] - (fit.offset - fit.stiffness * s.phi[i] - fit.damping * s.phi_dot[i])).map(|e| e * e).sum::<f64>();
+        let powers: Vec<_> = r.clone().map(|i| params.powers(&motion.at(s.t[i]), s.phi[i], s.phi_dot[i])).collect();
+        let at = |i: usize| &powers[i - lo];
+        let w_liquid = trapezoid(&s.t, r.clone(), |i| s.q[i] * s.phi_dot[i]);
+        let w_drive = trapezoid(&s.t, r.clone(), |i| at(i).drive);
+        let w_friction = trapezoid(&s.t, r.clone(), |i| at(i).friction);
+        let energy = |i: usize| params.energy(motion.at(s.t[i]).xi, s.phi[i], s.phi_dot[i]);
+        let de = energy(hi - 1) - energy(lo);
+        out.push(WindowFigures {
+            source: s.label.clone(),
+            t_start: s.t[lo],
+            t_end: s.t[hi - 1],
+            amplitude_deg: r.clone().map(|i| s.phi[i].abs()).fold(0.0, f64::max).to_degrees(),
+            stiffness_nm_rad: fit.stiffness,
+            damping_nm_s_rad: fit.damping,
+            residual_rms_nm: (res / (hi - lo) as f64).sqrt(),
+            work_liquid_j: w_liquid,
+            work_drive_j: w_drive,
+            work_friction_j: w_friction,
+            energy_change_j: de,
+            balance_error_j: de - (w_liquid + w_drive + w_friction),
+        });
+    }
+    out
+}
+
+/// Analyses the case's measured roll (if it names one) and the runs in `runs`, writes
+/// `analysis.csv`, `analysis.json` and `analysis.png` into `out`, and returns the rows.
+pub fn analyse(case: &Case, runs: &[PathBuf], window: f64, out: &Path) -> Result<Vec<WindowFigures>> {
+    if !(window > 0.0 && window.is_finite()) {
+        bail!("--window {window} must be a positive number of seconds");
+    }
+    let (params, motion) = roll_model(case)?;
+    let mut sources = Vec::new();
+    if let Some(s) = inferred_from_reference(case)? {
+        sources.push(s);
+    }
+    for r in runs {
+        sources.push(run_series(r)?);
+    }
+    if sources.is_empty() {
+        bail!("nothing to analyse: the case names no reference and no --run was given");
+    }
+    let mut rows = Vec::new();
+    let mut per_source = Vec::new();
+    for s in &sources {
+        let w = windows(s, &params, motion.as_ref(), window);
+        per_source.push((s.label.clone(), w.clone()));
+        rows.extend(w);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
+    let mut wtr = csv::Writer::from_path(out.join("analysis.csv")).with_context(|| format!("cannot write into `{}`", out.display()))?;
+    for r in &rows {
+        wtr.serialize(r)?;
+    }
+    wtr.flush()?;
+    std::fs::write(out.join("analysis.json"), serde_json::to_string_pretty(&rows)?)?;
+    plot(&out.join("analysis.png"), &case.name, &per_source)?;
+    Ok(rows)
+}
+
+/// The table printed by the command.
+pub fn table(rows: &[WindowFigures]) -> String {
+    let mut s = String::from(
+        "| source | window [s] | max phi [deg] | k_eq [N m/rad] | c_eq [N m s/rad] | residual [N m] | W liquid [J] | W drive [J] | W friction [J] | dE [J] | balance error [J] |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {:.1}-{:.1} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} |\n",
+            r.source, r.t_start, r.t_end, r.amplitude_deg, r.stiffness_nm_rad, r.damping_nm_s_rad, r.residual_rms_nm, r.work_liquid_j,
+            r.work_drive_j, r.work_friction_j, r.energy_change_j, r.balance_error_j
+        );
+    }
+    s
+}
+
+/// Equivalent stiffness and damping against the window's amplitude, one line per source.
+fn plot(path: &Path, title: &str, sources: &[(String, Vec<WindowFigures>)]) -> Result<()> {
+    crate::plot::register_font();
+    let root = BitMapBackend::new(path, (1200, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let panels = root.split_evenly((1, 2));
+    let a_max = sources.iter().flat_map(|s| s.1.iter().map(|r| r.amplitude_deg)).fold(1.0f64, f64::max) * 1.05;
+    type Pick = fn(&WindowFigures) -> f64;
+    let picks: [(&str, Pick); 2] =
+        [("equivalent stiffness k_eq [N m/rad]", |r| r.stiffness_nm_rad), ("equivalent damping c_eq [N m s/rad]", |r| r.damping_nm_s_rad)];
+    for (panel, (desc, pick)) in panels.iter().zip(picks) {
+        let vals: Vec<f64> = sources.iter().flat_map(|s| s.1.iter().map(pick)).filter(|v| v.is_finite()).collect();
+        let lo = vals.iter().copied().fold(0.0f64, f64::min);
+        let hi = vals.iter().copied().fold(0.0f64, f64::max);
+        let pad = 0.1 * (hi - lo).max(1e-3);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..a_max, (lo - pad)..(hi + pad))
+            .map_err(|e| anyhow!("{e}"))?;
+        chart.configure_mesh().x_desc("largest |phi| in the window [deg]").y_desc(desc).draw().map_err(|e| anyhow!("{e}"))?;
+        for (k, (label, rows)) in sources.iter().enumerate() {
+            let c = crate::plot::color(k);
+            let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.amplitude_deg, pick(r))).filter(|p| p.1.is_finite()).collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(|e| anyhow!("{e}"))?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled()))).map_err(|e| anyhow!("{e}"))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    root.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
