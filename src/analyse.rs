@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
-use slosh_structure::{local_quadratic_derivatives, EquivalentLinear, MassMotion, RollParams};
+use slosh_structure::{local_quadratic_fit, EquivalentLinear, MassMotion, RollParams};
 
 use crate::case::{Case, StructureConfig};
 use crate::reference::RollHistory;
@@ -87,22 +87,20 @@ pub fn inferred_from_reference(case: &Case) -> Result<Option<MomentSeries>> {
     if n < 3 {
         bail!("reference `{}`: too few samples", r.file.display());
     }
-    let dt = (h.t[n - 1] - h.t[0]) / (n - 1) as f64;
-    if h.t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-3 * dt) {
-        bail!("reference `{}`: the times must be uniformly spaced to differentiate the roll", r.file.display());
-    }
-    let half = (DERIVATIVE_HALF_WINDOW / dt).round().max(1.0) as usize;
     let phi: Vec<f64> = h.phi_deg.iter().map(|p| p.to_radians()).collect();
-    let (d1, d2) = local_quadratic_derivatives(&phi, dt, half).with_context(|| format!("reference `{}`", r.file.display()))?;
+    let fit = local_quadratic_fit(&h.t, &phi, DERIVATIVE_HALF_WINDOW).with_context(|| format!("reference `{}`", r.file.display()))?;
     // The one-sided parabolas at the ends are left out.
-    let keep = half..n.saturating_sub(half);
-    let q = keep.clone().map(|i| params.inferred_moment(&motion.at(h.t[i]), phi[i], d1[i], d2[i])).collect();
+    let (t_lo, t_hi) = (h.t[0] + DERIVATIVE_HALF_WINDOW, h.t[n - 1] - DERIVATIVE_HALF_WINDOW);
+    let keep: Vec<usize> = (0..n).filter(|&i| h.t[i] >= t_lo && h.t[i] <= t_hi).collect();
+    if keep.len() < 3 {
+        bail!("reference `{}`: shorter than the smoothing window", r.file.display());
+    }
     Ok(Some(MomentSeries {
         label: format!("{} (moment inferred)", r.label.clone().unwrap_or_else(|| r.column.clone())),
-        t: h.t[keep.clone()].to_vec(),
-        phi: phi[keep.clone()].to_vec(),
-        phi_dot: d1[keep].to_vec(),
-        q,
+        t: keep.iter().map(|&i| h.t[i]).collect(),
+        phi: keep.iter().map(|&i| fit[i][0]).collect(),
+        phi_dot: keep.iter().map(|&i| fit[i][1]).collect(),
+        q: keep.iter().map(|&i| params.inferred_moment(&motion.at(h.t[i]), fit[i][0], fit[i][1], fit[i][2])).collect(),
     }))
 }
 

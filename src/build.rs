@@ -109,7 +109,7 @@ fn initial_phi(case: &Case) -> Result<f64> {
 /// Builds the fluid component of a case, if it has one; VTK snapshots (if the case
 /// asks for them) go to `out/vtk/`.
 pub fn fluid_in(case: &Case, out: Option<&std::path::Path>) -> Result<Option<Box<dyn Component>>> {
-    if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, .. }) = &case.fluid {
+    if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, moment, .. }) = &case.fluid {
         let mut cfg = f.sph_config()?;
         let phi0 = initial_phi(case)?;
         cfg.phi_fill = phi0;
@@ -118,7 +118,8 @@ pub fn fluid_in(case: &Case, out: Option<&std::path::Path>) -> Result<Option<Box
             (Some(iv), Some(o)) => Some(Snapshots { dir: o.join("vtk"), interval: *iv }),
             _ => None,
         };
-        return Ok(Some(Box::new(SphComponent::new(FLUID, solver, *threads, *settling_time, snaps)?)));
+        let c = SphComponent::new(FLUID, solver, *threads, *settling_time, snaps)?.with_step_mean_moment(*moment == crate::case::MomentOutput::StepMean);
+        return Ok(Some(Box::new(c)));
     }
     fluid(case)
 }

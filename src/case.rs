@@ -339,6 +339,17 @@ fn d_cfl() -> f64 {
 fn d_g() -> f64 {
     9.81
 }
+/// Which moment the SPH liquid reports to the coupling.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MomentOutput {
+    /// The moment at the communication point.
+    #[default]
+    Instant,
+    /// The mean moment over the last coupling step.
+    StepMean,
+}
+
 fn d_threads() -> usize {
     2
 }
@@ -440,6 +451,11 @@ pub enum FluidConfig {
         /// `"omega"` [rad/s]. Off by default.
         #[serde(default)]
         depth_friction: slosh_fluid::depth_friction::DepthFriction,
+        /// What `Q_fluid` hands to the structure: `instant` (the moment at the
+        /// communication point, the default) or `step_mean` (its mean over the last
+        /// coupling step: the exact impulse, one step late).
+        #[serde(default)]
+        moment: MomentOutput,
     },
     /// A prescribed moment history `Q_fluid(t)` from a table (no liquid is simulated).
     Table {

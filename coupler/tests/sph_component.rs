@@ -112,3 +112,40 @@ fn tank_work_on_the_liquid_covers_its_energy_gain() {
     assert!(dissipated > -0.05 * w_in.abs(), "energy created: gained {gained} J from {w_in} J of work");
     assert!(dissipated < 0.5 * w_in.abs(), "too much dissipated: gained {gained} J from {w_in} J of work");
 }
+
+#[test]
+fn the_step_mean_moment_is_the_mean_of_the_moments_within_the_step() {
+    // One component reports the mean over 20 ms steps; its twin reports the moment at
+    // 1 ms communication points along (nearly) the same motion. The mean of each 20 ms
+    // step must be the twin's average over the same interval.
+    let mut mean = component(2).with_step_mean_moment(true);
+    let mut twin = component(2);
+    mean.initialize(0.0).unwrap();
+    twin.initialize(0.0).unwrap();
+    assert_eq!(get_by_name(&mut mean, "Q_fluid").unwrap(), get_by_name(&mut twin, "Q_fluid").unwrap(), "at the start both report the moment at rest");
+    let (big, small) = (0.02, 0.001);
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    for k in 0..10 {
+        let q_mean = f64::from_bits(drive(&mut mean, k as f64 * big, big)[0]);
+        let mut samples = Vec::new();
+        for j in 0..20 {
+            samples.push(f64::from_bits(drive(&mut twin, k as f64 * big + j as f64 * small, small)[0]));
+        }
+        // Each 1 ms moment is (close to) the mean over its own millisecond.
+        let avg = samples.iter().sum::<f64>() / 20.0;
+        worst = worst.max((q_mean - avg).abs());
+        scale = scale.max(avg.abs());
+    }
+    println!("largest |mean - twin's average| {worst:.4} N m against moments up to {scale:.3} N m");
+    assert!(scale > 0.05, "the test needs a moment: {scale}");
+    assert!(worst < 0.05 * scale, "step mean off by {worst} N m");
+    // Save, restore and serialise keep the mean.
+    let saved = mean.save_state().unwrap();
+    let bytes = mean.serialize_state(&saved).unwrap();
+    let q = get_by_name(&mut mean, "Q_fluid").unwrap();
+    drive(&mut mean, 10.0 * big, big);
+    let st = mean.deserialize_state(&bytes).unwrap();
+    mean.restore_state(&st).unwrap();
+    assert_eq!(get_by_name(&mut mean, "Q_fluid").unwrap(), q);
+}

@@ -263,6 +263,7 @@ pub struct Solver<const D: usize, K, E, Dd, V, W, I> {
     t: f64,
     q: f64,
     work: f64,
+    impulse: f64,
     counters: Counters,
     last_dt: f64,
 }
@@ -277,6 +278,7 @@ pub struct SolverState<const D: usize> {
     t: f64,
     q: f64,
     work: f64,
+    impulse: f64,
     counters: Counters,
     last_dt: f64,
 }
@@ -359,6 +361,7 @@ where
             t: kin.t0,
             q: 0.0,
             work: 0.0,
+            impulse: 0.0,
             counters: Counters::default(),
             last_dt: 0.0,
         };
@@ -458,6 +461,7 @@ where
         let q_mid = if ne >= 2 { self.ctx.q_evals[ne - 2] } else { self.ctx.q_evals[0] };
         let w_mid = self.ctx.kin.at(t + 0.5 * dt)[1];
         self.work += q_mid * w_mid * dt;
+        self.impulse += q_mid * dt;
         self.q = *self.ctx.q_evals.last().expect("an evaluation was made");
         self.t = t + dt;
         self.counters.steps += 1;
@@ -543,6 +547,7 @@ where
         self.fluid.v_mut().iter_mut().for_each(|v| *v = SVector::zeros());
         self.ctx.kin = Kinematics { t0, ..kin };
         self.work = 0.0;
+        self.impulse = 0.0;
         self.initialize(t0)
     }
 
@@ -558,6 +563,12 @@ where
     /// Work of the moment on the roll since the start, `integral Q phi' dt` [J].
     pub fn work(&self) -> f64 {
         self.work
+    }
+    /// Angular impulse of the moment since the start, `integral Q dt` [N m s], with the
+    /// same mid-step moment per SPH step as [`Self::work`]: its change over a coupling
+    /// step divided by the step is the step's mean moment.
+    pub fn impulse(&self) -> f64 {
+        self.impulse
     }
     /// The particles.
     pub fn particles(&self) -> &Particles<D> {
@@ -648,6 +659,7 @@ where
             t: self.t,
             q: self.q,
             work: self.work,
+            impulse: self.impulse,
             counters: self.counters(),
             last_dt: self.last_dt,
         }
@@ -665,6 +677,7 @@ where
         self.t = s.t;
         self.q = s.q;
         self.work = s.work;
+        self.impulse = s.impulse;
         self.counters = s.counters;
         self.ctx.evaluations = s.counters.evaluations;
         self.last_dt = s.last_dt;
@@ -685,7 +698,7 @@ impl<const D: usize> SolverState<D> {
         b.extend_from_slice(&(n as u64).to_le_bytes());
         let mut put = |x: f64| b.extend_from_slice(&x.to_le_bytes());
         put(self.fluid.mass());
-        for x in [self.kin.t0, self.t, self.q, self.work, self.last_dt] {
+        for x in [self.kin.t0, self.t, self.q, self.work, self.impulse, self.last_dt] {
             put(x);
         }
         for x in self.kin.value.iter().chain(&self.kin.slope) {
@@ -720,7 +733,7 @@ impl<const D: usize> SolverState<D> {
             return Err(bad("dimension differs"));
         }
         let n = u(16) as usize;
-        let need = 24 + 8 * (1 + 5 + 6 + 3 + n * (4 * D + 2));
+        let need = 24 + 8 * (1 + 6 + 6 + 3 + n * (4 * D + 2));
         if b.len() != need {
             return Err(FluidError::BadState(format!("{} bytes, expected {need} for {n} particles", b.len())));
         }
@@ -731,7 +744,7 @@ impl<const D: usize> SolverState<D> {
             x
         };
         let mass = get();
-        let (t0, t, q, work, last_dt) = (get(), get(), get(), get(), get());
+        let (t0, t, q, work, impulse, last_dt) = (get(), get(), get(), get(), get(), get());
         let value = [get(), get(), get()];
         let slope = [get(), get(), get()];
         let counters = Counters { steps: get().to_bits(), evaluations: get().to_bits(), rebuilds: get().to_bits() };
@@ -747,6 +760,6 @@ impl<const D: usize> SolverState<D> {
         let x = vecs.pop().expect("1");
         let mut fluid = Particles::new(x, rho, mass);
         fluid.v_mut().copy_from_slice(&v);
-        Ok(Self { fluid, rates: Rates { a, drho }, x_build, kin: Kinematics { t0, value, slope }, t, q, work, counters, last_dt })
+        Ok(Self { fluid, rates: Rates { a, drho }, x_build, kin: Kinematics { t0, value, slope }, t, q, work, impulse, counters, last_dt })
     }
 }

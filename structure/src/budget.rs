@@ -21,7 +21,7 @@
 //! where `P_drive` is what the moving mass puts into the roll (its weight's moment and
 //! the change of the inertia as it moves) and `Q phi'` is the liquid's share (negative
 //! when the liquid takes energy out). A sampled record needs `phi'` and `phi''`:
-//! [`local_quadratic_derivatives`] gives them from a least-squares parabola over a
+//! [`local_quadratic_fit`] gives them from a least-squares parabola over a
 //! window of samples (Savitzky-Golay smoothing of order two).
 
 use crate::error::StructureError;
@@ -72,49 +72,60 @@ impl RollParams {
     }
 }
 
-/// First and second derivatives of uniformly sampled `values` (spacing `dt`), each from
-/// the least-squares parabola through the `2 half_width + 1` samples around it (the
-/// window is shifted inwards at the ends, so every point gets a full window). Exact for
-/// a quadratic; for a signal of angular frequency `omega` the smoothing error of the
-/// derivatives is of order `(omega half_width dt)^2 / 10` inside, and grows to order
-/// `omega half_width dt` within `half_width` samples of either end (a one-sided
-/// parabola), which an analysis should leave out.
-pub fn local_quadratic_derivatives(values: &[f64], dt: f64, half_width: usize) -> Result<(Vec<f64>, Vec<f64>), StructureError> {
-    let n = values.len();
-    let width = 2 * half_width + 1;
-    if !(dt > 0.0 && dt.is_finite()) {
-        return Err(StructureError::InvalidParameter { name: "dt".into(), value: dt, reason: "the sample spacing must be positive".into() });
+/// The value and first and second derivatives of samples `y(t)` (times increasing, not
+/// necessarily uniform), each from the least-squares parabola through the samples within
+/// `half_window` seconds of it (a Savitzky-Golay filter of order two), `[y, y', y'']` per
+/// sample. Near the ends the window is one-sided (at least three samples). Exact for a
+/// quadratic. For a signal of angular frequency `omega` the smoothing error of the
+/// derivatives is of order `(omega half_window)^2 / 10` inside, and grows to order
+/// `omega half_window` within `half_window` of either end, which an analysis should
+/// leave out.
+pub fn local_quadratic_fit(t: &[f64], y: &[f64], half_window: f64) -> Result<Vec<[f64; 3]>, StructureError> {
+    let bad = |name: &str, value: f64, reason: String| StructureError::InvalidParameter { name: name.into(), value, reason };
+    let n = t.len();
+    if y.len() != n || n < 3 {
+        return Err(bad("samples", n as f64, format!("need at least three (t, y) pairs, got {} times and {} values", n, y.len())));
     }
-    if half_width == 0 || n < width {
-        return Err(StructureError::InvalidParameter {
-            name: "half_width".into(),
-            value: half_width as f64,
-            reason: format!("needs at least 1 and at most ({n} samples - 1) / 2"),
-        });
+    if let Some(i) = (1..n).find(|&i| !(t[i] > t[i - 1])) {
+        return Err(bad("t", t[i], format!("time does not increase at sample {}", i + 1)));
     }
-    let (mut d1, mut d2) = (vec![0.0; n], vec![0.0; n]);
+    if !(half_window > 0.0 && half_window.is_finite()) {
+        return Err(bad("half_window", half_window, "the smoothing half-window must be positive".into()));
+    }
+    let mut out = Vec::with_capacity(n);
+    let (mut lo, mut hi) = (0usize, 0usize);
     for i in 0..n {
-        let start = i.saturating_sub(half_width).min(n - width);
-        // Normal equations of y = c0 + c1 u + c2 u^2 in u = (j - i), then scaled by dt.
-        let mut s = [0.0f64; 5];
-        let mut r = [0.0f64; 3];
-        for (j, &y) in values.iter().enumerate().skip(start).take(width) {
-            let u = j as f64 - i as f64;
-            let mut p = 1.0;
-            for sk in s.iter_mut() {
-                *sk += p;
-                p *= u;
-            }
-            r[0] += y;
-            r[1] += u * y;
-            r[2] += u * u * y;
+        while t[i] - t[lo] > half_window {
+            lo += 1;
         }
-        let a = [[s[0], s[1], s[2]], [s[1], s[2], s[3]], [s[2], s[3], s[4]]];
-        let c = solve3(a, r);
-        d1[i] = c[1] / dt;
-        d2[i] = 2.0 * c[2] / (dt * dt);
+        while hi + 1 < n && t[hi + 1] - t[i] <= half_window {
+            hi += 1;
+        }
+        // At least three samples.
+        let (mut a, mut b) = (lo, hi);
+        while b - a < 2 {
+            a = a.saturating_sub(1);
+            if b + 1 < n {
+                b += 1;
+            }
+        }
+        // Normal equations of y = c0 + c1 s + c2 s^2, s = t - t_i.
+        let mut m = [[0.0f64; 3]; 3];
+        let mut r = [0.0f64; 3];
+        for j in a..=b {
+            let s = t[j] - t[i];
+            let p = [1.0, s, s * s];
+            for u in 0..3 {
+                for v in 0..3 {
+                    m[u][v] += p[u] * p[v];
+                }
+                r[u] += p[u] * y[j];
+            }
+        }
+        let c = solve3(m, r).ok_or_else(|| bad("t", t[i], "degenerate samples around this time".into()))?;
+        out.push([c[0], c[1], 2.0 * c[2]]);
     }
-    Ok((d1, d2))
+    Ok(out)
 }
 
 /// The equivalent linear moment of a moment history: the least-squares fit
@@ -153,27 +164,39 @@ impl EquivalentLinear {
                 }
             }
         }
-        let x = solve3(a, r);
+        let x = solve3(a, r)?;
         x.iter().all(|v| v.is_finite()).then_some(Self { offset: x[0], stiffness: x[1], damping: x[2] })
     }
 }
 
-/// `a x = r` by Cramer's rule (the normal matrix of distinct abscissae is regular).
-fn solve3(a: [[f64; 3]; 3], r: [f64; 3]) -> [f64; 3] {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    let mut x = [0.0; 3];
-    for (k, xk) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for row in 0..3 {
-            m[row][k] = r[row];
+/// `m x = r` by Gaussian elimination with partial pivoting; `None` if singular.
+fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> Option<[f64; 3]> {
+    let scale = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+    for c in 0..3 {
+        let p = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        if !(m[p][c].abs() > 1e-14 * scale) {
+            return None;
         }
-        *xk = det(m) / d;
+        m.swap(c, p);
+        r.swap(c, p);
+        for rr in c + 1..3 {
+            let f = m[rr][c] / m[c][c];
+            let pivot = m[c];
+            for (x, y) in m[rr].iter_mut().zip(pivot).skip(c) {
+                *x -= f * y;
+            }
+            r[rr] -= f * r[c];
+        }
     }
-    x
+    let mut x = [0.0; 3];
+    for c in (0..3).rev() {
+        let mut s = r[c];
+        for cc in c + 1..3 {
+            s -= m[c][cc] * x[cc];
+        }
+        x[c] = s / m[c][c];
+    }
+    Some(x)
 }
 
 #[cfg(test)]
@@ -187,11 +210,12 @@ mod tests {
             let t = i as f64 * dt;
             1.0 - 2.0 * t + 3.0 * t * t
         }).collect();
-        let (d1, d2) = local_quadratic_derivatives(&y, dt, 4).unwrap();
+        let t: Vec<f64> = (0..40).map(|i| i as f64 * dt).collect();
+        let f = local_quadratic_fit(&t, &y, 4.5 * dt).unwrap();
         for i in 0..40 {
-            let t = i as f64 * dt;
-            assert!((d1[i] - (-2.0 + 6.0 * t)).abs() < 1e-9, "d1[{i}] = {}", d1[i]);
-            assert!((d2[i] - 6.0).abs() < 1e-7, "d2[{i}] = {}", d2[i]);
+            assert!((f[i][0] - y[i]).abs() < 1e-12, "y[{i}] = {}", f[i][0]);
+            assert!((f[i][1] - (-2.0 + 6.0 * t[i])).abs() < 1e-9, "d1[{i}] = {}", f[i][1]);
+            assert!((f[i][2] - 6.0).abs() < 1e-7, "d2[{i}] = {}", f[i][2]);
         }
     }
 
@@ -199,14 +223,15 @@ mod tests {
     fn a_sine_sampled_at_1_khz_keeps_its_derivatives_to_the_smoothing_error() {
         // The record's own sampling and the +-0.05 s window: (omega 0.05)^2 / 10 = 2.6e-3.
         let (dt, w) = (1e-3, 3.2);
-        let y: Vec<f64> = (0..4000).map(|i| (w * i as f64 * dt).sin()).collect();
-        let (d1, d2) = local_quadratic_derivatives(&y, dt, 50).unwrap();
+        let ts: Vec<f64> = (0..4000).map(|i| i as f64 * dt).collect();
+        let y: Vec<f64> = ts.iter().map(|t| (w * t).sin()).collect();
+        let f = local_quadratic_fit(&ts, &y, 0.0505).unwrap();
         for i in (0..4000).step_by(97) {
-            let t = i as f64 * dt;
+            let t = ts[i];
             let interior = (50..3950).contains(&i);
-            let tol = if interior { 3e-3 } else { 0.2 };
-            assert!((d1[i] - w * (w * t).cos()).abs() < tol * w, "d1 at {t}: {}", d1[i]);
-            assert!((d2[i] + w * w * (w * t).sin()).abs() < tol * w * w, "d2 at {t}: {}", d2[i]);
+            let tol = if interior { 3e-3 } else { 0.3 };
+            assert!((f[i][1] - w * (w * t).cos()).abs() < tol * w, "d1 at {t}: {}", f[i][1]);
+            assert!((f[i][2] + w * w * (w * t).sin()).abs() < tol * w * w, "d2 at {t}: {}", f[i][2]);
         }
     }
 
@@ -223,11 +248,14 @@ mod tests {
     }
 
     #[test]
-    fn bad_windows_are_refused_with_the_field_named() {
-        let e = local_quadratic_derivatives(&[0.0; 5], 0.01, 3).unwrap_err().to_string();
-        assert!(e.contains("half_width"), "{e}");
-        let e = local_quadratic_derivatives(&[0.0; 50], 0.0, 3).unwrap_err().to_string();
-        assert!(e.contains("dt"), "{e}");
+    fn bad_samples_and_windows_are_refused_with_the_field_named() {
+        let t = [0.0, 0.1, 0.2, 0.3];
+        let e = local_quadratic_fit(&t, &[0.0; 4], 0.0).unwrap_err().to_string();
+        assert!(e.contains("half_window"), "{e}");
+        let e = local_quadratic_fit(&[0.0, 0.1, 0.1, 0.3], &[0.0; 4], 0.1).unwrap_err().to_string();
+        assert!(e.contains("does not increase at sample 3"), "{e}");
+        let e = local_quadratic_fit(&t[..2], &[0.0; 2], 0.1).unwrap_err().to_string();
+        assert!(e.contains("at least three"), "{e}");
     }
 
     #[test]

@@ -25,7 +25,7 @@ mod model;
 mod rk4;
 mod spheric_roll;
 
-pub use budget::{local_quadratic_derivatives, EquivalentLinear, RollPowers};
+pub use budget::{local_quadratic_fit, EquivalentLinear, RollPowers};
 pub use error::StructureError;
 pub use linear_roll::{LinearRoll, LinearRollParams};
 pub use mass_motion::{read_csv_columns, MassMotion, MassState, Sinusoid, Still, Tabulated, TableColumns};

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use slosh_structure::{local_quadratic_derivatives, LinearInput, MassMotion, RollParams, Sinusoid, SphericRoll};
+use slosh_structure::{local_quadratic_fit, LinearInput, MassMotion, RollParams, Sinusoid, SphericRoll};
 
 /// A simulated roll: the model, the mass motion, and t, phi, phi', Q per sample.
 struct Simulated {
@@ -45,7 +45,9 @@ fn the_inferred_moment_of_a_simulated_roll_is_the_moment_that_drove_it() {
     let amp = phi.iter().fold(0.0f64, |m, p| m.max(p.abs())).to_degrees();
     assert!(amp > 5.0, "the roll must be large enough to test: {amp}");
     let error = |half: usize| {
-        let (d1, d2) = local_quadratic_derivatives(&phi, 1e-3, half).unwrap();
+        let f = local_quadratic_fit(&t, &phi, (half as f64 + 0.5) * 1e-3).unwrap();
+        let d1: Vec<f64> = f.iter().map(|k| k[1]).collect();
+        let d2: Vec<f64> = f.iter().map(|k| k[2]).collect();
         let (mut err2, mut ref2, mut n) = (0.0, 0.0, 0.0);
         // Away from the ends and from the instants where phi' changes sign (where the
         // dry friction flips within the smoothing window).

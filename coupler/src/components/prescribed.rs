@@ -46,48 +46,7 @@ impl PrescribedMotion {
     /// A table law from raw samples `phi(t)` [rad], differentiated by local quadratic
     /// least squares over +-`half_window` seconds.
     pub fn from_samples(t: Vec<f64>, phi: &[f64], half_window: f64) -> Result<Self, String> {
-        if t.len() != phi.len() || t.len() < 3 {
-            return Err("a roll table needs at least three rows of t and phi".into());
-        }
-        if let Some(i) = (1..t.len()).find(|&i| !(t[i] > t[i - 1])) {
-            return Err(format!("time does not increase at row {}", i + 1));
-        }
-        if !(half_window > 0.0) {
-            return Err(format!("smoothing half-window {half_window} s must be positive"));
-        }
-        let n = t.len();
-        let mut k = Vec::with_capacity(n);
-        let (mut lo, mut hi) = (0usize, 0usize);
-        for i in 0..n {
-            while t[i] - t[lo] > half_window {
-                lo += 1;
-            }
-            while hi + 1 < n && t[hi + 1] - t[i] <= half_window {
-                hi += 1;
-            }
-            // Fit phi = a + b s + c s^2, s = t - t_i, over [lo, hi] (at least 3 points).
-            let (mut a0, mut b0) = (lo, hi);
-            while b0 - a0 < 2 {
-                a0 = a0.saturating_sub(1);
-                if b0 + 1 < n {
-                    b0 += 1;
-                }
-            }
-            let mut m = [[0.0f64; 3]; 3];
-            let mut r = [0.0f64; 3];
-            for j in a0..=b0 {
-                let s = t[j] - t[i];
-                let p = [1.0, s, s * s];
-                for u in 0..3 {
-                    for v in 0..3 {
-                        m[u][v] += p[u] * p[v];
-                    }
-                    r[u] += p[u] * phi[j];
-                }
-            }
-            let c = solve3(m, r).ok_or_else(|| format!("degenerate samples near t = {} s", t[i]))?;
-            k.push([c[0], c[1], 2.0 * c[2]]);
-        }
+        let k = slosh_structure::local_quadratic_fit(&t, phi, half_window).map_err(|e| e.to_string())?;
         Ok(Self::Table { t, k })
     }
 
@@ -126,34 +85,6 @@ impl PrescribedMotion {
             }
         }
     }
-}
-
-fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> Option<[f64; 3]> {
-    for c in 0..3 {
-        let p = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
-        if m[p][c].abs() < 1e-300 {
-            return None;
-        }
-        m.swap(c, p);
-        r.swap(c, p);
-        for rr in c + 1..3 {
-            let f = m[rr][c] / m[c][c];
-            let pivot = m[c];
-            for (x, y) in m[rr].iter_mut().zip(pivot).skip(c) {
-                *x -= f * y;
-            }
-            r[rr] -= f * r[c];
-        }
-    }
-    let mut x = [0.0; 3];
-    for c in (0..3).rev() {
-        let mut s = r[c];
-        for cc in c + 1..3 {
-            s -= m[c][cc] * x[cc];
-        }
-        x[c] = s / m[c][c];
-    }
-    Some(x)
 }
 
 /// The prescribed roll as a component.

@@ -6,6 +6,11 @@
 //! (kinetic + potential in the inertial frame, potential from O), `com_x`, `com_y`
 //! (centre of mass in the tank frame), `work_fluid` (integral of Q_fluid phi_dot dt
 //! with the fluid's own inputs), `max_speed` (largest particle speed in the tank frame).
+//! `Q_fluid` is the moment at the communication point by default; with
+//! [`SphComponent::with_step_mean_moment`] it is the mean over the last coupling step
+//! (the change of the solver's angular impulse over the step, divided by the step), so
+//! the structure receives exactly the impulse the liquid exerted, one step late, instead
+//! of a sample of a moment that carries impact spikes a few SPH steps long.
 //! `do_step` takes as many SPH steps as the stability limit needs and lands exactly
 //! on t + dt. The particle state can be saved, restored and serialised bit-exactly.
 
@@ -48,6 +53,8 @@ pub struct SphComponent {
     snapshots: Option<Snapshots>,
     next_snapshot: f64,
     snapshot_index: usize,
+    step_mean: bool,
+    q_mean: f64,
 }
 
 #[derive(Clone)]
@@ -57,6 +64,7 @@ struct Saved {
     slope: [f64; 3],
     next_snapshot: f64,
     snapshot_index: usize,
+    q_mean: f64,
 }
 
 impl SphComponent {
@@ -90,7 +98,26 @@ impl SphComponent {
             snapshots,
             next_snapshot: f64::INFINITY,
             snapshot_index: 0,
+            step_mean: false,
+            q_mean: 0.0,
         })
+    }
+
+    /// Makes `Q_fluid` the mean moment over the last coupling step instead of the
+    /// moment at the communication point (before the first step: the moment at the
+    /// start).
+    pub fn with_step_mean_moment(mut self, on: bool) -> Self {
+        self.step_mean = on;
+        self
+    }
+
+    /// The moment that `Q_fluid` reports.
+    fn coupling_moment(&self) -> f64 {
+        if self.step_mean {
+            self.q_mean
+        } else {
+            self.solver.moment()
+        }
     }
 
     /// The solver.
@@ -131,7 +158,7 @@ impl Component for SphComponent {
         let s = &self.solver;
         Ok(match vr {
             0..=2 => self.inputs.value[vr as usize],
-            VR_Q => s.moment(),
+            VR_Q => self.coupling_moment(),
             VR_E => s.energy(),
             VR_CX => s.centre_of_mass()[0],
             VR_CY => s.centre_of_mass()[1],
@@ -162,6 +189,7 @@ impl Component for SphComponent {
         })
         .map_err(|e| self.step_failed(start_time, e))?;
         self.settled = true;
+        self.q_mean = self.solver.moment();
         if let Some(s) = &self.snapshots {
             self.next_snapshot = start_time + s.interval;
             self.write_snapshot()?;
@@ -175,6 +203,7 @@ impl Component for SphComponent {
         }
         let pool = self.pool.clone();
         let (input, slope) = (self.inputs.value, self.inputs.slope);
+        let impulse0 = self.solver.impulse();
         let solver = &mut self.solver;
         let r = pool.install(|| -> Result<(), FluidError> {
             solver.set_kinematics(input, slope)?;
@@ -185,6 +214,7 @@ impl Component for SphComponent {
             let _ = self.write_snapshot();
             return Err(self.step_failed(t, e));
         }
+        self.q_mean = (self.solver.impulse() - impulse0) / dt;
         self.inputs.end_step(dt);
         if let Some(s) = &self.snapshots {
             if self.solver.time() >= self.next_snapshot - 1e-9 {
@@ -204,6 +234,7 @@ impl Component for SphComponent {
             slope: self.inputs.slope,
             next_snapshot: self.next_snapshot,
             snapshot_index: self.snapshot_index,
+            q_mean: self.q_mean,
         }))
     }
     fn restore_state(&mut self, state: &SavedState) -> Result<(), ComponentError> {
@@ -216,6 +247,7 @@ impl Component for SphComponent {
         self.inputs = RollInputs { value: s.input, slope: s.slope };
         self.next_snapshot = s.next_snapshot;
         self.snapshot_index = s.snapshot_index;
+        self.q_mean = s.q_mean;
         Ok(())
     }
     fn serialize_state(&mut self, state: &SavedState) -> Result<Vec<u8>, ComponentError> {
@@ -223,7 +255,7 @@ impl Component for SphComponent {
             .downcast_ref::<Saved>()
             .ok_or_else(|| ComponentError::Failed { component: self.name.clone(), message: "serialize_state: not a state of this component".into() })?;
         let mut b = Vec::new();
-        for x in s.input.iter().chain(&s.slope).chain([&s.next_snapshot]) {
+        for x in s.input.iter().chain(&s.slope).chain([&s.next_snapshot, &s.q_mean]) {
             b.extend_from_slice(&x.to_le_bytes());
         }
         b.extend_from_slice(&(s.snapshot_index as u64).to_le_bytes());
@@ -232,15 +264,15 @@ impl Component for SphComponent {
     }
     fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, ComponentError> {
         let bad = |m: String| ComponentError::Failed { component: self.name.clone(), message: format!("deserialize_state: {m}") };
-        if bytes.len() < 64 {
+        if bytes.len() < 72 {
             return Err(bad(format!("only {} bytes", bytes.len())));
         }
         let f = |k: usize| f64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"));
         let input = [f(0), f(1), f(2)];
         let slope = [f(3), f(4), f(5)];
-        let next_snapshot = f(6);
-        let snapshot_index = u64::from_le_bytes(bytes[56..64].try_into().expect("8 bytes")) as usize;
-        let state = SolverState::from_bytes(&bytes[64..]).map_err(|e| bad(e.to_string()))?;
-        Ok(SavedState::new(Saved { state, input, slope, next_snapshot, snapshot_index }))
+        let (next_snapshot, q_mean) = (f(6), f(7));
+        let snapshot_index = u64::from_le_bytes(bytes[64..72].try_into().expect("8 bytes")) as usize;
+        let state = SolverState::from_bytes(&bytes[72..]).map_err(|e| bad(e.to_string()))?;
+        Ok(SavedState::new(Saved { state, input, slope, next_snapshot, snapshot_index, q_mean }))
     }
 }
