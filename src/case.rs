@@ -174,7 +174,7 @@ pub enum StructureConfig {
         #[serde(default = "default_substep")]
         max_substep: f64,
     },
-    /// An FMI 2.0 co-simulation FMU (for instance one made by `slosh fmu export`, or
+    /// An FMI 2.0 or 3.0 co-simulation FMU (for instance one made by `slosh fmu export`, or
     /// by PythonFMU), with its variables connected by name.
     Fmu {
         /// The `.fmu` file.

@@ -44,6 +44,23 @@ fn importer_runs_exported_fmu_identical_to_native() {
     assert!(peak > 30.0);
 }
 
+/// The same with the FMI 3.0 FMU: its enumeration `mass_motion` is an Int64.
+#[test]
+fn importer_runs_exported_fmi3_fmu_identical_to_native() {
+    let dir = scratch("import-empty-fmi3");
+    let native = run_case(&root().join("cases/spheric9_empty.json"), &dir.join("native"));
+    let case = fmu_case(&dir, &exported_fmu3(), serde_json::json!({ "K_df": 0.54, "mass_motion": 1 }));
+    let imported = run_case(&case, &dir.join("fmu"));
+    let cols = ["t_s", "xi_m", "phi_rad", "phi_dot_rad_s", "phi_ddot_rad_s2", "work_structure_j"];
+    let a = columns(&native.join("timeseries.csv"), &cols);
+    let b = columns(&imported.join("timeseries.csv"), &cols);
+    assert_eq!(a[0].len(), 31501);
+    for (k, name) in cols.iter().enumerate() {
+        let same = a[k].iter().zip(&b[k]).all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same, "column {name} differs between the native and the imported FMI 3.0 run");
+    }
+}
+
 fn native_component() -> StructureComponent<SphericRoll> {
     let table = Tabulated::from_csv(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &TableColumns::default()).unwrap();
     let model = SphericRoll::new(RollParams::default(), std::sync::Arc::new(table), 0.0, 0.0, 0.0, 5e-4).unwrap();
@@ -94,6 +111,52 @@ fn importer_states_are_bit_identical_to_native() {
     }
 }
 
+/// Through the component interface with FMI 3.0: inputs held over each step (FMI 3.0
+/// has no input derivatives), the native component likewise; states repeat steps to the
+/// bit; parameters of each type by name.
+#[test]
+fn fmi3_importer_states_are_bit_identical_to_native() {
+    let mut fmu = FmuComponent::new("fmu3", &exported_fmu3(), &ImportOptions::default()).unwrap();
+    assert_eq!(fmu.fmi_major_version(), 3);
+    let mut nat = native_component();
+    assert!(fmu.can_save_state() && !fmu.accepts_input_derivatives());
+    assert!(fmu.set_real_input_derivative(0, 1.0).unwrap_err().to_string().contains("FMI 3.0"));
+    fmu.set_parameter("K_df", &slosh_fmu::ParamValue::Number(0.54)).unwrap();
+    fmu.set_parameter("mass_motion", &slosh_fmu::ParamValue::Number(1.0)).unwrap();
+    assert_eq!(fmu.get_integer("mass_motion").unwrap(), 1);
+    let e = fmu.set_parameter("mass_motion", &slosh_fmu::ParamValue::Number(1.5)).unwrap_err().to_string();
+    assert!(e.contains("mass_motion"), "{e}");
+    fmu.initialize(0.0).unwrap();
+    nat.initialize(0.0).unwrap();
+    let h = 1e-3;
+    let q = |k: usize| 3.0 * (2.3 * k as f64 * h).sin();
+    for k in 0..3000 {
+        let t = k as f64 * h;
+        fmu.set_real(0, q(k)).unwrap();
+        nat.set_real(0, q(k)).unwrap();
+        if k % 500 == 0 {
+            let s = fmu.save_state().unwrap();
+            fmu.do_step(t, h).unwrap();
+            let first = outputs(&mut fmu);
+            let bytes = fmu.serialize_state(&s).unwrap();
+            fmu.restore_state(&s).unwrap();
+            fmu.do_step(t, h).unwrap();
+            assert_eq!(outputs(&mut fmu), first, "repeat after restore at t = {t}");
+            let s2 = fmu.deserialize_state(&bytes).unwrap();
+            fmu.do_step(t + h, h).unwrap();
+            fmu.restore_state(&s2).unwrap();
+            fmu.do_step(t, h).unwrap();
+            assert_eq!(outputs(&mut fmu), first, "repeat after deserialise at t = {t}");
+        } else {
+            fmu.do_step(t, h).unwrap();
+        }
+        nat.do_step(t, h).unwrap();
+        assert_eq!(outputs(&mut fmu), outputs(&mut nat), "imported FMI 3.0 and native differ at t = {}", t + h);
+    }
+    let peak = f64::from_bits(outputs(&mut nat)[0]).abs();
+    assert!(peak > 0.0);
+}
+
 /// A PythonFMU FMU declares canGetAndSetFMUstate="false": the importer says so, and
 /// refuses to save its state (which is what an implicit scheme would need).
 #[test]
@@ -128,6 +191,16 @@ fn fmu_error_status_carries_the_fmus_messages() {
     let dir = scratch("bad-param");
     let case = fmu_case(&dir, &exported_fmu(), serde_json::json!({ "mass_motion": 7 }));
     let o = slosh().arg("run").arg(&case).arg("--out").arg(dir.join("out")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("structure.parameters.mass_motion") && err.contains("is not a law"), "{err}");
+    // FMI 3.0: the same, through the non-variadic logger.
+    let mut fmu = FmuComponent::new("bad3", &exported_fmu3(), &ImportOptions::default()).unwrap();
+    fmu.set_parameter("K_df", &slosh_fmu::ParamValue::Number(-1.0)).unwrap();
+    let e = fmu.initialize(0.0).unwrap_err().to_string();
+    assert!(e.contains("fmi3EnterInitializationMode") && e.contains("Error") && e.contains("K_df"), "{e}");
+    let case = fmu_case(&dir, &exported_fmu3(), serde_json::json!({ "mass_motion": 7 }));
+    let o = slosh().arg("run").arg(&case).arg("--out").arg(dir.join("out3")).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("structure.parameters.mass_motion") && err.contains("is not a law"), "{err}");
@@ -203,7 +276,17 @@ fn malformed_fmus_give_clear_errors() {
     let none = rewrite(&dir, "nomd.fmu", |n, d| (n != "modelDescription.xml").then(|| (n.into(), d)));
     assert!(matches!(import_err(&none), FmuError::NoModelDescription { .. }));
 
-    // FMI 3.0 is refused by this importer.
+    // An FMI version other than 2.0 and 3.x is refused.
+    let v1 = rewrite(&dir, "v1.fmu", |n, d| {
+        if n == "modelDescription.xml" {
+            Some((n.into(), String::from_utf8(d).unwrap().replacen("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"", 1).into_bytes()))
+        } else {
+            Some((n.into(), d))
+        }
+    });
+    let e = import_err(&v1);
+    assert!(matches!(e, FmuError::UnsupportedVersion { .. }) && e.to_string().contains("\"1.0\""), "{e}");
+    // An FMI 3.0 description looks for the FMI 3.0 platform folder.
     let v3 = rewrite(&dir, "v3.fmu", |n, d| {
         if n == "modelDescription.xml" {
             Some((n.into(), String::from_utf8(d).unwrap().replacen("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"", 1).into_bytes()))
@@ -211,7 +294,8 @@ fn malformed_fmus_give_clear_errors() {
             Some((n.into(), d))
         }
     });
-    assert!(matches!(import_err(&v3), FmuError::UnsupportedVersion { .. }));
+    let e = import_err(&v3);
+    assert!(matches!(e, FmuError::NoBinary { .. }) && e.to_string().contains("binaries/x86_64-linux/RollSdof.so"), "{e}");
 
     // Model exchange only.
     let me = rewrite(&dir, "me.fmu", |n, d| {

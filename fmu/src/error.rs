@@ -37,8 +37,8 @@ pub enum FmuError {
         /// What is wrong.
         message: String,
     },
-    /// The FMI version is not 2.0.
-    #[error("{path}: FMI version {version:?} is not supported (only 2.0)")]
+    /// The FMI version is neither 2.0 nor 3.x.
+    #[error("{path}: FMI version {version:?} is not supported (2.0 and 3.0 are)")]
     UnsupportedVersion {
         /// The FMU.
         path: PathBuf,

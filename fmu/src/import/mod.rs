@@ -1,13 +1,21 @@
-//! Any FMI 2.0 co-simulation FMU as a [`slosh_coupler::Component`].
+//! Any FMI 2.0 or FMI 3.0 co-simulation FMU as a [`slosh_coupler::Component`].
 //!
 //! [`FmuComponent::new`] unzips the FMU into a temporary folder that lives as long as
 //! the instance, reads `modelDescription.xml`, checks the FMI version, the kind and the
-//! platform, loads `binaries/linux64/<modelIdentifier>.so`, binds all the functions the
-//! standard requires (a missing one is an error naming it) and instantiates it with a
-//! logger that collects the FMU's messages; these accompany any error or fatal status.
-//! Everything is freed in `Drop`: saved states, the instance, the library, the folder.
+//! platform, loads `binaries/linux64/<modelIdentifier>.so` (FMI 2.0) or
+//! `binaries/x86_64-linux/<modelIdentifier>.so` (FMI 3.0), binds the functions it calls
+//! (a missing one is an error naming it) and instantiates it with a logger that collects
+//! the FMU's messages; these accompany any error or fatal status. Everything is freed in
+//! `Drop`: saved states, the instance, the library, the folder.
 //!
-//! The logger callback is variadic in C (`message` is a printf format). The importer
+//! FMI 3.0 differs where the component interface meets it: there are no input
+//! derivatives (inputs are held over a step, [`Component::accepts_input_derivatives`]
+//! is false), value references are unique across types, enumerations are Int64, and
+//! `fmi3DoStep` may ask for event handling or for the end of the simulation, which a
+//! co-simulation without event mode cannot give, so either is an error naming it (as is
+//! an early return). FMUs that need event mode are refused at instantiation.
+//!
+//! The FMI 2.0 logger callback is variadic in C (`message` is a printf format). The importer
 //! does not format it: its callback is a plain `extern "C"` function with the five
 //! fixed parameters, which on the supported platform (x86-64 Linux, System V ABI)
 //! receives the fixed arguments of a variadic call unchanged; it keeps the format
@@ -20,6 +28,7 @@
 //! configured Python (the option, else `$SLOSH_PYTHON`, else `python3`) names its
 //! `libpython` and its site-packages, which are put on `PYTHONPATH`.
 
+mod fmi3;
 mod model_description;
 
 pub use model_description::{ModelDescription, ScalarVariable, VarType};
@@ -164,10 +173,22 @@ impl Functions {
 /// How many of the FMU's messages are kept between two errors.
 const MAX_MESSAGES: usize = 1000;
 
-/// Where the logger callback puts the FMU's messages.
+/// Where the logger callbacks put the FMU's messages.
 #[derive(Default)]
 struct LogSink {
     messages: Mutex<Vec<String>>,
+}
+
+impl LogSink {
+    fn push(&self, line: String) {
+        if let Ok(mut m) = self.messages.lock() {
+            // Keep the newest messages only: a debug-logging FMU may write one per call.
+            if m.len() >= MAX_MESSAGES {
+                m.drain(..MAX_MESSAGES / 2);
+            }
+            m.push(line);
+        }
+    }
 }
 
 /// The importer's logger (see the module documentation on the variadic signature).
@@ -186,26 +207,27 @@ unsafe extern "C" fn log_message(
         // as long as the instance; the strings are the FMU's NUL-terminated ones.
         let sink = unsafe { &*(env as *const LogSink) };
         let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
-        let line = format!("[{}] [{}] {}", Status::from_c(status).name(), text(category), text(message).replace("%%", "%"));
-        if let Ok(mut m) = sink.messages.lock() {
-            // Keep the newest messages only: a debug-logging FMU may write one per call.
-            if m.len() >= MAX_MESSAGES {
-                m.drain(..MAX_MESSAGES / 2);
-            }
-            m.push(line);
-        }
+        sink.push(format!("[{}] [{}] {}", Status::from_c(status).name(), text(category), text(message).replace("%%", "%")));
     });
 }
 
 type FixedLogger = unsafe extern "C" fn(fmi2::ComponentEnvironment, *const c_char, c_int, *const c_char, *const c_char);
 
+/// The functions of the FMU's FMI version.
+enum Api {
+    /// FMI 2.0.
+    V2(Box<Functions>),
+    /// FMI 3.0.
+    V3(Box<fmi3::Functions>),
+}
+
 /// The loaded library and the live instance; freed together in `Drop`.
 struct Inner {
     name: String,
-    fns: Functions,
+    api: Api,
     instance: fmi2::Component,
     sink: Box<LogSink>,
-    _callbacks: Box<CallbackFunctions>,
+    _callbacks: Option<Box<CallbackFunctions>>,
     /// Serialises calls into the instance (a saved state may be dropped on another thread).
     lock: Mutex<()>,
     lib: Option<libloading::Library>,
@@ -234,13 +256,20 @@ impl Inner {
 impl Drop for Inner {
     fn drop(&mut self) {
         let _g = self.lock.lock();
-        // SAFETY: the instance came from this library's fmi2Instantiate and is freed once.
-        unsafe { (self.fns.free_instance)(self.instance) };
+        // SAFETY: the instance came from this library's instantiate function and is
+        // freed once.
+        unsafe {
+            match &self.api {
+                Api::V2(f) => (f.free_instance)(self.instance),
+                Api::V3(f) => (f.free_instance)(self.instance),
+            }
+        }
         drop(self.lib.take());
     }
 }
 
-/// A saved state of an imported FMU; freed with `fmi2FreeFMUstate` when dropped.
+/// A saved state of an imported FMU; freed with `fmi2FreeFMUstate` (`fmi3FreeFMUState`)
+/// when dropped.
 struct StateHandle {
     state: FmuState,
     inner: Arc<Inner>,
@@ -253,11 +282,16 @@ impl Drop for StateHandle {
     fn drop(&mut self) {
         let _g = self.inner.lock.lock();
         // SAFETY: the state was made by this instance and is freed once.
-        unsafe { (self.inner.fns.free_fmu_state)(self.inner.instance, &mut self.state) };
+        unsafe {
+            match &self.inner.api {
+                Api::V2(f) => (f.free_fmu_state)(self.inner.instance, &mut self.state),
+                Api::V3(f) => (f.free_fmu_state)(self.inner.instance, &mut self.state),
+            }
+        };
     }
 }
 
-/// An FMI 2.0 co-simulation FMU behind the component interface.
+/// An FMI 2.0 or 3.0 co-simulation FMU behind the component interface.
 pub struct FmuComponent {
     inner: Arc<Inner>,
     md: ModelDescription,
@@ -340,14 +374,17 @@ impl FmuComponent {
             message: e.to_string(),
         })?;
         let md = ModelDescription::parse(&text, path)?;
-        if md.fmi_version != "2.0" {
-            return Err(FmuError::UnsupportedVersion { path: path.to_path_buf(), version: md.fmi_version });
-        }
+        let v3 = match md.fmi_version.as_str() {
+            "2.0" => false,
+            v if v.starts_with("3.") => true,
+            _ => return Err(FmuError::UnsupportedVersion { path: path.to_path_buf(), version: md.fmi_version }),
+        };
+        let platform = if v3 { "x86_64-linux" } else { "linux64" };
         let Some(id) = md.co_simulation.clone() else {
             let kinds = if md.model_exchange { "model exchange" } else { "nothing" };
             return Err(FmuError::UnsupportedKind { path: path.to_path_buf(), kinds: kinds.into() });
         };
-        let bin_dir = dir.path().join("binaries").join("linux64");
+        let bin_dir = dir.path().join("binaries").join(platform);
         let lib_path = bin_dir.join(format!("{id}.so"));
         if !lib_path.is_file() {
             let mut found: Vec<String> = Vec::new();
@@ -360,8 +397,8 @@ impl FmuComponent {
             }
             return Err(FmuError::NoBinary {
                 path: path.to_path_buf(),
-                platform: "linux64".into(),
-                expected: format!("binaries/linux64/{id}.so"),
+                platform: platform.into(),
+                expected: format!("binaries/{platform}/{id}.so"),
                 found: if found.is_empty() { "none".into() } else { found.join(", ") },
             });
         }
@@ -372,40 +409,66 @@ impl FmuComponent {
         let lib = unsafe { libloading::os::unix::Library::open(Some(&lib_path), libloading::os::unix::RTLD_NOW) }
             .map_err(|e| FmuError::Load { path: lib_path.clone(), message: e.to_string() })?;
         let lib: libloading::Library = lib.into();
-        let fns = Functions::bind(&lib, &lib_path)?;
         let sink = Box::<LogSink>::default();
-        // SAFETY: see the module documentation: the fixed arguments of the variadic call
-        // reach a function with the five fixed parameters unchanged on this ABI.
-        let logger: fmi2::CallbackLogger =
-            Some(unsafe { std::mem::transmute::<FixedLogger, unsafe extern "C" fn(_, _, _, _, _, ...)>(log_message as FixedLogger) });
-        let callbacks = Box::new(CallbackFunctions {
-            logger,
-            allocate_memory: Some(calloc_cb),
-            free_memory: Some(free_cb),
-            step_finished: None,
-            component_environment: (&*sink as *const LogSink) as *mut c_void,
-        });
         let cname = CString::new(name).map_err(|_| FmuError::Variable { instance: name.into(), message: "instance name contains NUL".into() })?;
-        let guid = CString::new(md.guid.clone()).unwrap_or_default();
-        let res = CString::new(file_uri(&dir.path().join("resources"))).unwrap_or_default();
-        // SAFETY: all strings are NUL-terminated and outlive the call; the callbacks
-        // and the sink outlive the instance (both are freed after it, in `Inner`).
-        let instance = unsafe {
-            (fns.instantiate)(
-                cname.as_ptr(),
-                fmi2::FmuType::CoSimulation as c_int,
-                guid.as_ptr(),
-                res.as_ptr(),
-                &*callbacks,
-                fmi2::FALSE,
-                if options.logging_on { fmi2::TRUE } else { fmi2::FALSE },
-            )
+        let token = CString::new(md.guid.clone()).unwrap_or_default();
+        let (api, instance, callbacks, function) = if v3 {
+            let fns = fmi3::Functions::bind(&lib, &lib_path)?;
+            // FMI 3.0 gives the resources as a folder path with a trailing separator.
+            let res = CString::new(format!("{}/", dir.path().join("resources").display())).unwrap_or_default();
+            // SAFETY: all strings are NUL-terminated and outlive the call; the sink
+            // outlives the instance (it is freed after it, in `Inner`).
+            let instance = unsafe {
+                (fns.instantiate)(
+                    cname.as_ptr(),
+                    token.as_ptr(),
+                    res.as_ptr(),
+                    false,
+                    options.logging_on,
+                    false,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    (&*sink as *const LogSink) as *mut c_void,
+                    Some(fmi3::log_message),
+                    std::ptr::null(),
+                )
+            };
+            (Api::V3(Box::new(fns)), instance, None, "fmi3InstantiateCoSimulation")
+        } else {
+            let fns = Functions::bind(&lib, &lib_path)?;
+            // SAFETY: see the module documentation: the fixed arguments of the variadic
+            // call reach a function with the five fixed parameters unchanged on this ABI.
+            let logger: fmi2::CallbackLogger =
+                Some(unsafe { std::mem::transmute::<FixedLogger, unsafe extern "C" fn(_, _, _, _, _, ...)>(log_message as FixedLogger) });
+            let callbacks = Box::new(CallbackFunctions {
+                logger,
+                allocate_memory: Some(calloc_cb),
+                free_memory: Some(free_cb),
+                step_finished: None,
+                component_environment: (&*sink as *const LogSink) as *mut c_void,
+            });
+            let res = CString::new(file_uri(&dir.path().join("resources"))).unwrap_or_default();
+            // SAFETY: all strings are NUL-terminated and outlive the call; the callbacks
+            // and the sink outlive the instance (both are freed after it, in `Inner`).
+            let instance = unsafe {
+                (fns.instantiate)(
+                    cname.as_ptr(),
+                    fmi2::FmuType::CoSimulation as c_int,
+                    token.as_ptr(),
+                    res.as_ptr(),
+                    &*callbacks,
+                    fmi2::FALSE,
+                    if options.logging_on { fmi2::TRUE } else { fmi2::FALSE },
+                )
+            };
+            (Api::V2(Box::new(fns)), instance, Some(callbacks), "fmi2Instantiate")
         };
         if instance.is_null() {
             let messages = sink.messages.lock().map(|m| m.clone()).unwrap_or_default();
-            return Err(FmuError::Call { instance: name.into(), function: "fmi2Instantiate", status: "a null instance", messages });
+            return Err(FmuError::Call { instance: name.into(), function, status: "a null instance", messages });
         }
-        let inner = Inner { name: name.into(), fns, instance, sink, _callbacks: callbacks, lock: Mutex::new(()), lib: Some(lib), dir };
+        let inner = Inner { name: name.into(), api, instance, sink, _callbacks: callbacks, lock: Mutex::new(()), lib: Some(lib), dir };
         let variables = md
             .variables
             .iter()
@@ -457,26 +520,37 @@ impl FmuComponent {
             message: format!("variable `{name}` is {:?}: {what} {value:?} does not fit", v.var_type),
         };
         let vr = [v.value_ref];
+        let cstring;
         let _g = inner.lock.lock();
-        // SAFETY: the arrays hold one element each, as the count says.
+        // SAFETY: the arrays hold one element each, as the counts say.
         let (status, func) = unsafe {
-            match (v.var_type, value) {
-                (VarType::Real, ParamValue::Number(x)) => ((inner.fns.set_real)(inner.instance, vr.as_ptr(), 1, x), "fmi2SetReal"),
-                (VarType::Integer | VarType::Enumeration, ParamValue::Number(x)) => {
-                    if x.fract() != 0.0 || x.abs() > i32::MAX as f64 {
+            match (&inner.api, v.var_type, value) {
+                (Api::V2(f), VarType::Real, ParamValue::Number(x)) => ((f.set_real)(inner.instance, vr.as_ptr(), 1, x), "fmi2SetReal"),
+                (Api::V3(f), VarType::Real, ParamValue::Number(x)) => ((f.set_float64)(inner.instance, vr.as_ptr(), 1, x, 1), "fmi3SetFloat64"),
+                (api, VarType::Integer | VarType::Int64 | VarType::Enumeration, ParamValue::Number(x)) => {
+                    let wide = v.var_type == VarType::Int64 || (v.var_type == VarType::Enumeration && matches!(api, Api::V3(_)));
+                    let limit = if wide { 2f64.powi(53) } else { i32::MAX as f64 };
+                    if x.fract() != 0.0 || x.abs() > limit {
                         return Err(wrong("the number"));
                     }
-                    let i = *x as c_int;
-                    ((inner.fns.set_integer)(inner.instance, vr.as_ptr(), 1, &i), "fmi2SetInteger")
+                    match api {
+                        Api::V2(f) => ((f.set_integer)(inner.instance, vr.as_ptr(), 1, &(*x as c_int)), "fmi2SetInteger"),
+                        Api::V3(f) if wide => ((f.set_int64)(inner.instance, vr.as_ptr(), 1, &(*x as i64), 1), "fmi3SetInt64"),
+                        Api::V3(f) => ((f.set_int32)(inner.instance, vr.as_ptr(), 1, &(*x as i32), 1), "fmi3SetInt32"),
+                    }
                 }
-                (VarType::Boolean, ParamValue::Bool(b)) => {
+                (Api::V2(f), VarType::Boolean, ParamValue::Bool(b)) => {
                     let i = if *b { fmi2::TRUE } else { fmi2::FALSE };
-                    ((inner.fns.set_boolean)(inner.instance, vr.as_ptr(), 1, &i), "fmi2SetBoolean")
+                    ((f.set_boolean)(inner.instance, vr.as_ptr(), 1, &i), "fmi2SetBoolean")
                 }
-                (VarType::String, ParamValue::Text(s)) => {
-                    let c = CString::new(s.as_str()).map_err(|_| wrong("the string"))?;
-                    let p = c.as_ptr();
-                    ((inner.fns.set_string)(inner.instance, vr.as_ptr(), 1, &p), "fmi2SetString")
+                (Api::V3(f), VarType::Boolean, ParamValue::Bool(b)) => ((f.set_boolean)(inner.instance, vr.as_ptr(), 1, b, 1), "fmi3SetBoolean"),
+                (api, VarType::String, ParamValue::Text(t)) => {
+                    cstring = CString::new(t.as_str()).map_err(|_| wrong("the string"))?;
+                    let p = cstring.as_ptr();
+                    match api {
+                        Api::V2(f) => ((f.set_string)(inner.instance, vr.as_ptr(), 1, &p), "fmi2SetString"),
+                        Api::V3(f) => ((f.set_string)(inner.instance, vr.as_ptr(), 1, &p, 1), "fmi3SetString"),
+                    }
                 }
                 _ => return Err(wrong("the value")),
             }
@@ -484,27 +558,57 @@ impl FmuComponent {
         inner.check(func, status)
     }
 
-    /// `fmi2SetDebugLogging`: switches the named log categories (all if none) on or off.
+    /// `fmi2SetDebugLogging` (`fmi3SetDebugLogging`): switches the named log categories
+    /// (all if none) on or off.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), FmuError> {
         let c: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap_or_default()).collect();
         let p: Vec<*const c_char> = c.iter().map(|c| c.as_ptr()).collect();
-        let _g = self.inner.lock.lock();
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: `p` holds `p.len()` NUL-terminated strings alive for the call.
-        let s = unsafe {
-            (self.inner.fns.set_debug_logging)(self.inner.instance, if on { fmi2::TRUE } else { fmi2::FALSE }, p.len(), p.as_ptr())
+        let (s, func) = unsafe {
+            match &i.api {
+                Api::V2(f) => ((f.set_debug_logging)(i.instance, if on { fmi2::TRUE } else { fmi2::FALSE }, p.len(), p.as_ptr()), "fmi2SetDebugLogging"),
+                Api::V3(f) => ((f.set_debug_logging)(i.instance, on, p.len(), p.as_ptr()), "fmi3SetDebugLogging"),
+            }
         };
-        self.inner.check("fmi2SetDebugLogging", s)
+        i.check(func, s)
     }
 
-    /// Reads an integer (or enumeration) variable by name.
+    /// Reads an integer (or enumeration) variable by name; an FMI 3.0 Int64 outside
+    /// the 32-bit range is an error.
     pub fn get_integer(&mut self, name: &str) -> Result<i32, FmuError> {
-        let vr = [self.var(name)?.value_ref];
-        let mut out: c_int = 0;
-        let _g = self.inner.lock.lock();
+        let v = self.var(name)?.clone();
+        let vr = [v.value_ref];
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: one value reference, one output.
-        let s = unsafe { (self.inner.fns.get_integer)(self.inner.instance, vr.as_ptr(), 1, &mut out) };
-        self.inner.check("fmi2GetInteger", s)?;
-        Ok(out)
+        let (s, func, value) = unsafe {
+            match &i.api {
+                Api::V2(f) => {
+                    let mut out: c_int = 0;
+                    ((f.get_integer)(i.instance, vr.as_ptr(), 1, &mut out), "fmi2GetInteger", out as i64)
+                }
+                Api::V3(f) if v.var_type == VarType::Integer => {
+                    let mut out = 0i32;
+                    ((f.get_int32)(i.instance, vr.as_ptr(), 1, &mut out, 1), "fmi3GetInt32", out as i64)
+                }
+                Api::V3(f) => {
+                    let mut out = 0i64;
+                    ((f.get_int64)(i.instance, vr.as_ptr(), 1, &mut out, 1), "fmi3GetInt64", out)
+                }
+            }
+        };
+        i.check(func, s)?;
+        i32::try_from(value).map_err(|_| FmuError::Variable { instance: i.name.clone(), message: format!("`{name}` = {value} does not fit 32 bits") })
+    }
+
+    /// The FMI version of the FMU: 2 or 3.
+    pub fn fmi_major_version(&self) -> u32 {
+        match self.inner.api {
+            Api::V2(_) => 2,
+            Api::V3(_) => 3,
+        }
     }
 
     fn err(&self, e: FmuError) -> ComponentError {
@@ -525,7 +629,11 @@ impl FmuComponent {
     fn no_state(&self, what: &str) -> ComponentError {
         ComponentError::Unsupported {
             component: self.inner.name.clone(),
-            what: format!("{what}: the FMU `{}` declares canGetAndSetFMUstate=\"false\", so an implicit scheme cannot repeat its steps", self.md.model_name),
+            what: format!(
+                "{what}: the FMU `{}` declares {}=\"false\", so an implicit scheme cannot repeat its steps",
+                self.md.model_name,
+                if self.fmi_major_version() == 3 { "canGetAndSetFMUState" } else { "canGetAndSetFMUstate" }
+            ),
         }
     }
 }
@@ -557,33 +665,48 @@ impl Component for FmuComponent {
     }
 
     fn set_real(&mut self, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
-        let _g = self.inner.lock.lock();
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: one value reference, one value.
-        let s = unsafe { (self.inner.fns.set_real)(self.inner.instance, &vr, 1, &value) };
-        self.inner.check("fmi2SetReal", s).map_err(|e| self.err(e))
+        let (s, func) = unsafe {
+            match &i.api {
+                Api::V2(f) => ((f.set_real)(i.instance, &vr, 1, &value), "fmi2SetReal"),
+                Api::V3(f) => ((f.set_float64)(i.instance, &vr, 1, &value, 1), "fmi3SetFloat64"),
+            }
+        };
+        i.check(func, s).map_err(|e| self.err(e))
     }
 
     fn get_real(&mut self, vr: ValueRef) -> Result<f64, ComponentError> {
         let mut out = 0.0;
-        let _g = self.inner.lock.lock();
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: one value reference, one output.
-        let s = unsafe { (self.inner.fns.get_real)(self.inner.instance, &vr, 1, &mut out) };
-        self.inner.check("fmi2GetReal", s).map_err(|e| self.err(e))?;
+        let (s, func) = unsafe {
+            match &i.api {
+                Api::V2(f) => ((f.get_real)(i.instance, &vr, 1, &mut out), "fmi2GetReal"),
+                Api::V3(f) => ((f.get_float64)(i.instance, &vr, 1, &mut out, 1), "fmi3GetFloat64"),
+            }
+        };
+        i.check(func, s).map_err(|e| self.err(e))?;
         Ok(out)
     }
 
     fn accepts_input_derivatives(&self) -> bool {
-        self.md.can_interpolate_inputs
+        matches!(self.inner.api, Api::V2(_)) && self.md.can_interpolate_inputs
     }
 
     fn set_real_input_derivative(&mut self, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
+        let Api::V2(f) = &self.inner.api else {
+            return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "input derivatives (FMI 3.0 holds inputs over a step)".into() });
+        };
         if !self.md.can_interpolate_inputs {
             return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "input derivatives (canInterpolateInputs is false)".into() });
         }
         let order: c_int = 1;
         let _g = self.inner.lock.lock();
         // SAFETY: one value reference, one order, one value.
-        let s = unsafe { (self.inner.fns.set_real_input_derivatives)(self.inner.instance, &vr, 1, &order, &value) };
+        let s = unsafe { (f.set_real_input_derivatives)(self.inner.instance, &vr, 1, &order, &value) };
         self.inner.check("fmi2SetRealInputDerivatives", s).map_err(|e| self.err(e))
     }
 
@@ -592,9 +715,15 @@ impl Component for FmuComponent {
         let _g = i.lock.lock();
         // SAFETY: calls on the live instance in the order the standard asks.
         let r = unsafe {
-            i.check("fmi2SetupExperiment", (i.fns.setup_experiment)(i.instance, fmi2::FALSE, 0.0, start_time, fmi2::FALSE, 0.0))
-                .and_then(|_| i.check("fmi2EnterInitializationMode", (i.fns.enter_initialization_mode)(i.instance)))
-                .and_then(|_| i.check("fmi2ExitInitializationMode", (i.fns.exit_initialization_mode)(i.instance)))
+            match &i.api {
+                Api::V2(f) => i
+                    .check("fmi2SetupExperiment", (f.setup_experiment)(i.instance, fmi2::FALSE, 0.0, start_time, fmi2::FALSE, 0.0))
+                    .and_then(|_| i.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(i.instance)))
+                    .and_then(|_| i.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(i.instance))),
+                Api::V3(f) => i
+                    .check("fmi3EnterInitializationMode", (f.enter_initialization_mode)(i.instance, false, 0.0, start_time, false, 0.0))
+                    .and_then(|_| i.check("fmi3ExitInitializationMode", (f.exit_initialization_mode)(i.instance))),
+            }
         };
         drop(_g);
         r.map_err(|e| self.err(e))?;
@@ -604,10 +733,31 @@ impl Component for FmuComponent {
 
     fn do_step(&mut self, t: f64, dt: f64) -> Result<(), ComponentError> {
         let i = &self.inner;
+        let failed = |message: String| ComponentError::StepFailed { component: i.name.clone(), time: t, message };
         let _g = i.lock.lock();
-        // SAFETY: a step of the live instance.
-        let s = unsafe { (i.fns.do_step)(i.instance, t, dt, fmi2::TRUE) };
-        i.check("fmi2DoStep", s).map_err(|e| ComponentError::StepFailed { component: i.name.clone(), time: t, message: e.to_string() })
+        match &i.api {
+            Api::V2(f) => {
+                // SAFETY: a step of the live instance.
+                let s = unsafe { (f.do_step)(i.instance, t, dt, fmi2::TRUE) };
+                i.check("fmi2DoStep", s).map_err(|e| failed(e.to_string()))
+            }
+            Api::V3(f) => {
+                let (mut event, mut terminate, mut early, mut reached) = (false, false, false, t);
+                // SAFETY: a step of the live instance; the out-parameters are locals.
+                let s = unsafe { (f.do_step)(i.instance, t, dt, true, &mut event, &mut terminate, &mut early, &mut reached) };
+                i.check("fmi3DoStep", s).map_err(|e| failed(e.to_string()))?;
+                if terminate {
+                    return Err(failed(format!("fmi3DoStep asks to terminate the simulation (reached t = {reached} s)")));
+                }
+                if event {
+                    return Err(failed("fmi3DoStep asks for event handling, which a co-simulation without event mode cannot give".into()));
+                }
+                if early {
+                    return Err(failed(format!("fmi3DoStep returned early at t = {reached} s, which was not allowed")));
+                }
+                Ok(())
+            }
+        }
     }
 
     fn can_save_state(&self) -> bool {
@@ -619,10 +769,16 @@ impl Component for FmuComponent {
             return Err(self.no_state("saving its state"));
         }
         let mut state: FmuState = std::ptr::null_mut();
-        let _g = self.inner.lock.lock();
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: a null `state` asks the FMU for a new one.
-        let s = unsafe { (self.inner.fns.get_fmu_state)(self.inner.instance, &mut state) };
-        self.inner.check("fmi2GetFMUstate", s).map_err(|e| self.err(e))?;
+        let (s, func) = unsafe {
+            match &i.api {
+                Api::V2(f) => ((f.get_fmu_state)(i.instance, &mut state), "fmi2GetFMUstate"),
+                Api::V3(f) => ((f.get_fmu_state)(i.instance, &mut state), "fmi3GetFMUState"),
+            }
+        };
+        i.check(func, s).map_err(|e| self.err(e))?;
         drop(_g);
         Ok(SavedState::new(StateHandle { state, inner: self.inner.clone() }))
     }
@@ -632,10 +788,16 @@ impl Component for FmuComponent {
             return Err(self.no_state("restoring its state"));
         }
         let h = self.state_of(state)?;
-        let _g = self.inner.lock.lock();
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: the state was made by this instance and is alive.
-        let s = unsafe { (self.inner.fns.set_fmu_state)(self.inner.instance, h.state) };
-        self.inner.check("fmi2SetFMUstate", s).map_err(|e| self.err(e))
+        let (s, func) = unsafe {
+            match &i.api {
+                Api::V2(f) => ((f.set_fmu_state)(i.instance, h.state), "fmi2SetFMUstate"),
+                Api::V3(f) => ((f.set_fmu_state)(i.instance, h.state), "fmi3SetFMUState"),
+            }
+        };
+        i.check(func, s).map_err(|e| self.err(e))
     }
 
     fn serialize_state(&mut self, state: &SavedState) -> Result<Vec<u8>, ComponentError> {
@@ -648,11 +810,16 @@ impl Component for FmuComponent {
         let mut size = 0usize;
         // SAFETY: the state is alive; the buffer has the size the FMU asked for.
         let bytes = unsafe {
-            i.check("fmi2SerializedFMUstateSize", (i.fns.serialized_fmu_state_size)(i.instance, h.state, &mut size)).and_then(|_| {
-                let mut buf = vec![0u8; size];
-                i.check("fmi2SerializeFMUstate", (i.fns.serialize_fmu_state)(i.instance, h.state, buf.as_mut_ptr().cast(), size))
-                    .map(|_| buf)
-            })
+            match &i.api {
+                Api::V2(f) => i.check("fmi2SerializedFMUstateSize", (f.serialized_fmu_state_size)(i.instance, h.state, &mut size)).and_then(|_| {
+                    let mut buf = vec![0u8; size];
+                    i.check("fmi2SerializeFMUstate", (f.serialize_fmu_state)(i.instance, h.state, buf.as_mut_ptr().cast(), size)).map(|_| buf)
+                }),
+                Api::V3(f) => i.check("fmi3SerializedFMUStateSize", (f.serialized_fmu_state_size)(i.instance, h.state, &mut size)).and_then(|_| {
+                    let mut buf = vec![0u8; size];
+                    i.check("fmi3SerializeFMUState", (f.serialize_fmu_state)(i.instance, h.state, buf.as_mut_ptr(), size)).map(|_| buf)
+                }),
+            }
         };
         drop(_g);
         bytes.map_err(|e| self.err(e))
@@ -663,10 +830,16 @@ impl Component for FmuComponent {
             return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "state serialisation (canSerializeFMUstate is false)".into() });
         }
         let mut state: FmuState = std::ptr::null_mut();
-        let _g = self.inner.lock.lock();
+        let i = &self.inner;
+        let _g = i.lock.lock();
         // SAFETY: the bytes are read only; a null `state` asks for a new one.
-        let s = unsafe { (self.inner.fns.deserialize_fmu_state)(self.inner.instance, bytes.as_ptr().cast(), bytes.len(), &mut state) };
-        self.inner.check("fmi2DeSerializeFMUstate", s).map_err(|e| self.err(e))?;
+        let (s, func) = unsafe {
+            match &i.api {
+                Api::V2(f) => ((f.deserialize_fmu_state)(i.instance, bytes.as_ptr().cast(), bytes.len(), &mut state), "fmi2DeSerializeFMUstate"),
+                Api::V3(f) => ((f.deserialize_fmu_state)(i.instance, bytes.as_ptr(), bytes.len(), &mut state), "fmi3DeserializeFMUState"),
+            }
+        };
+        i.check(func, s).map_err(|e| self.err(e))?;
         drop(_g);
         Ok(SavedState::new(StateHandle { state, inner: self.inner.clone() }))
     }
@@ -677,7 +850,12 @@ impl Drop for FmuComponent {
         if self.initialized {
             let _g = self.inner.lock.lock();
             // SAFETY: ending the simulation of the live instance; the status does not matter.
-            unsafe { (self.inner.fns.terminate)(self.inner.instance) };
+            unsafe {
+                match &self.inner.api {
+                    Api::V2(f) => (f.terminate)(self.inner.instance),
+                    Api::V3(f) => (f.terminate)(self.inner.instance),
+                }
+            };
         }
     }
 }

@@ -1,5 +1,10 @@
-//! Reading an FMU's `modelDescription.xml` (FMI 2.0) with quick-xml: what the importer
-//! needs of it.
+//! Reading an FMU's `modelDescription.xml` (FMI 2.0 or 3.0) with quick-xml: what the
+//! importer needs of it.
+//!
+//! FMI 2.0 lists `<ScalarVariable>` elements with a type child (`<Real>`, `<Integer>`,
+//! ...); FMI 3.0 names the variable's element after its type (`<Float64>`, `<Int64>`,
+//! `<Enumeration>`, ...), with the unit and start as attributes (a string's start as a
+//! `<Start value=.../>` child). Both read into the same [`ScalarVariable`].
 
 use std::path::Path;
 
@@ -11,16 +16,21 @@ use crate::error::FmuError;
 /// The type of a scalar variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarType {
-    /// `Real`.
+    /// `Real` (FMI 2.0) or `Float64` (FMI 3.0).
     Real,
-    /// `Integer`.
+    /// `Integer` (FMI 2.0) or `Int32` (FMI 3.0).
     Integer,
-    /// `Enumeration` (set and read as an integer).
+    /// `Int64` (FMI 3.0).
+    Int64,
+    /// `Enumeration` (set and read as an integer; an Int64 in FMI 3.0).
     Enumeration,
     /// `Boolean`.
     Boolean,
     /// `String`.
     String,
+    /// An FMI 3.0 type the importer does not read or write (Float32, the 8- and 16-bit
+    /// and unsigned integers, Binary, Clock).
+    Unsupported,
 }
 
 /// One `ScalarVariable`.
@@ -51,7 +61,7 @@ pub struct ModelDescription {
     pub fmi_version: String,
     /// `modelName`.
     pub model_name: String,
-    /// `guid`.
+    /// `guid` (FMI 2.0) or `instantiationToken` (FMI 3.0).
     pub guid: String,
     /// `generationTool`.
     pub generation_tool: String,
@@ -59,11 +69,11 @@ pub struct ModelDescription {
     pub co_simulation: Option<String>,
     /// Whether the FMU offers model exchange.
     pub model_exchange: bool,
-    /// `canGetAndSetFMUstate`.
+    /// `canGetAndSetFMUstate` (FMI 3.0: `canGetAndSetFMUState`).
     pub can_get_and_set_state: bool,
-    /// `canSerializeFMUstate`.
+    /// `canSerializeFMUstate` (FMI 3.0: `canSerializeFMUState`).
     pub can_serialize_state: bool,
-    /// `canInterpolateInputs`.
+    /// `canInterpolateInputs` (FMI 2.0; FMI 3.0 has no input derivatives).
     pub can_interpolate_inputs: bool,
     /// `canHandleVariableCommunicationStepSize`.
     pub can_handle_variable_step: bool,
@@ -114,6 +124,8 @@ impl ModelDescription {
         let mut root_seen = false;
         let mut in_variable: Option<ScalarVariable> = None;
         let mut depth = 0usize;
+        // The depth-1 element we are in (ModelVariables, UnitDefinitions, ...).
+        let mut section = String::new();
         loop {
             let pos = reader.buffer_position() as usize;
             let ev = reader.read_event().map_err(|e| FmuError::InvalidModelDescription {
@@ -139,12 +151,17 @@ impl ModelDescription {
             let Some(e) = e else { continue };
             let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
             let a = attrs(&e, text, pos, path)?;
+            if depth == 1 {
+                section = name.clone();
+            }
+            let v3 = md.fmi_version.starts_with("3.");
+            let bad = |m: String| FmuError::InvalidModelDescription { path: path.to_path_buf(), line: Some(line_of(text, pos)), message: m };
             match (depth, name.as_str()) {
                 (0, "fmiModelDescription") => {
                     root_seen = true;
                     md.fmi_version = get(&a, "fmiVersion").unwrap_or_default().to_string();
                     md.model_name = get(&a, "modelName").unwrap_or_default().to_string();
-                    md.guid = get(&a, "guid").unwrap_or_default().to_string();
+                    md.guid = get(&a, "guid").or_else(|| get(&a, "instantiationToken")).unwrap_or_default().to_string();
                     md.generation_tool = get(&a, "generationTool").unwrap_or_default().to_string();
                 }
                 (0, other) => {
@@ -156,14 +173,48 @@ impl ModelDescription {
                 }
                 (1, "CoSimulation") => {
                     md.co_simulation = get(&a, "modelIdentifier").map(str::to_string);
-                    md.can_get_and_set_state = flag(&a, "canGetAndSetFMUstate");
-                    md.can_serialize_state = flag(&a, "canSerializeFMUstate");
+                    md.can_get_and_set_state = flag(&a, "canGetAndSetFMUstate") || flag(&a, "canGetAndSetFMUState");
+                    md.can_serialize_state = flag(&a, "canSerializeFMUstate") || flag(&a, "canSerializeFMUState");
                     md.can_interpolate_inputs = flag(&a, "canInterpolateInputs");
                     md.can_handle_variable_step = flag(&a, "canHandleVariableCommunicationStepSize");
                 }
                 (1, "ModelExchange") => md.model_exchange = true,
+                (2, t) if v3 && section == "ModelVariables" => {
+                    let vname = get(&a, "name").ok_or_else(|| bad(format!("a <{t}> variable has no name")))?.to_string();
+                    let vr = get(&a, "valueReference")
+                        .and_then(|v| v.trim().parse::<u32>().ok())
+                        .ok_or_else(|| bad(format!("variable `{vname}` has no valid valueReference")))?;
+                    let var_type = match t {
+                        "Float64" => VarType::Real,
+                        "Int32" => VarType::Integer,
+                        "Int64" => VarType::Int64,
+                        "Enumeration" => VarType::Enumeration,
+                        "Boolean" => VarType::Boolean,
+                        "String" => VarType::String,
+                        _ => VarType::Unsupported,
+                    };
+                    let v = ScalarVariable {
+                        name: vname,
+                        value_ref: vr,
+                        causality: get(&a, "causality").unwrap_or("local").to_string(),
+                        variability: get(&a, "variability").unwrap_or(if var_type == VarType::Real { "continuous" } else { "discrete" }).to_string(),
+                        var_type,
+                        unit: get(&a, "unit").unwrap_or_default().to_string(),
+                        start: get(&a, "start").map(str::to_string),
+                        description: get(&a, "description").unwrap_or_default().to_string(),
+                    };
+                    if empty {
+                        md.variables.push(v);
+                    } else {
+                        in_variable = Some(v);
+                    }
+                }
+                (3, "Start") if v3 => {
+                    if let (Some(v), Some(value)) = (in_variable.as_mut(), get(&a, "value")) {
+                        v.start = Some(value.to_string());
+                    }
+                }
                 (2, "ScalarVariable") => {
-                    let bad = |m: String| FmuError::InvalidModelDescription { path: path.to_path_buf(), line: Some(line_of(text, pos)), message: m };
                     let vname = get(&a, "name").ok_or_else(|| bad("a ScalarVariable has no name".into()))?.to_string();
                     let vr = get(&a, "valueReference")
                         .and_then(|v| v.trim().parse::<u32>().ok())
@@ -182,7 +233,7 @@ impl ModelDescription {
                         return Err(bad("a ScalarVariable has no type element".into()));
                     }
                 }
-                (3, t) => {
+                (3, t) if !v3 => {
                     if let Some(v) = in_variable.as_mut() {
                         v.var_type = match t {
                             "Real" => VarType::Real,
@@ -247,6 +298,39 @@ mod tests {
         assert_eq!(md.variables.len(), 2);
         assert_eq!((md.variables[0].value_ref, md.variables[0].unit.as_str()), (3, "m"));
         assert_eq!((md.variables[1].var_type, md.variables[1].start.as_deref()), (VarType::Integer, Some("2")));
+    }
+
+    #[test]
+    fn reads_an_fmi3_description() {
+        let md = parse(
+            r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{tok}">
+  <CoSimulation modelIdentifier="m3" canGetAndSetFMUState="true" canSerializeFMUState="true"/>
+  <UnitDefinitions><Unit name="m"/></UnitDefinitions>
+  <TypeDefinitions><EnumerationType name="E"><Item name="a" value="1"/></EnumerationType></TypeDefinitions>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent"/>
+    <Float64 name="x" valueReference="3" causality="output" unit="m"/>
+    <Enumeration name="law" valueReference="9" causality="parameter" variability="fixed" declaredType="E" start="1"/>
+    <String name="file" valueReference="10" causality="parameter" variability="fixed"><Start value="a.csv"/></String>
+    <UInt8 name="b" valueReference="11" causality="local"/>
+  </ModelVariables>
+  <ModelStructure><Output valueReference="3"/></ModelStructure>
+</fmiModelDescription>"#,
+        )
+        .unwrap();
+        assert_eq!((md.fmi_version.as_str(), md.guid.as_str(), md.co_simulation.as_deref()), ("3.0", "{tok}", Some("m3")));
+        assert!(md.can_get_and_set_state && md.can_serialize_state && !md.can_interpolate_inputs);
+        let names: Vec<_> = md.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["time", "x", "law", "file", "b"], "units, types and the model structure are not variables");
+        let x = md.variable("x").unwrap();
+        assert_eq!((x.value_ref, x.var_type, x.unit.as_str(), x.causality.as_str()), (3, VarType::Real, "m", "output"));
+        let law = md.variable("law").unwrap();
+        assert_eq!((law.var_type, law.start.as_deref(), law.variability.as_str()), (VarType::Enumeration, Some("1"), "fixed"));
+        assert_eq!(md.variable("file").unwrap().start.as_deref(), Some("a.csv"));
+        assert_eq!(md.variable("b").unwrap().var_type, VarType::Unsupported);
+        let e = parse(r#"<fmiModelDescription fmiVersion="3.0"><ModelVariables><Float64 name="y"/></ModelVariables></fmiModelDescription>"#).unwrap_err();
+        assert!(e.to_string().contains("`y` has no valid valueReference"), "{e}");
     }
 
     #[test]
