@@ -39,7 +39,8 @@ pub fn spheric9_conditions(cases_dir: &Path) -> Vec<Condition> {
 const WINDOWS: [&str; 3] = ["0-20", "0-30", "all"];
 
 /// Runs every condition (with the preset's overrides), then writes `benchmark.json`,
-/// `benchmark.md` and `roll_all.png` into `out` and prints the table.
+/// `benchmark.md` and `roll_all.png` into `out` and prints the table. A liquid case
+/// with a measured roll also gets `<label>/analysis/` ([`crate::analyse::analyse`]).
 pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path, progress: bool) -> Result<serde_json::Value> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     let mut results = Vec::new();
@@ -50,6 +51,11 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         let dir = out.join(&c.label);
         let r = run::run(&case, &dir, progress).with_context(|| format!("condition `{}`", c.label))?;
         let ts = crate::common_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
+        // A liquid run with a measured roll: its moment and energy budget against the
+        // moment the record implies (`slosh analyse`), in `<label>/analysis/`.
+        if case.reference.is_some() && case.fluid.is_some() {
+            crate::analyse::analyse(&case, &[dir.clone()], 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
+        }
         results.push((c.label.clone(), case, r.summary, ts));
     }
     let empty = results.iter().find(|r| r.0 == "empty").map(|r| r.2.clone());

@@ -1,0 +1,55 @@
+//! `slosh benchmark spheric9`, coarse and short: the table's figures are the runs' own,
+//! the indicator is computed against the empty tank, and the water run is analysed
+//! against the measured roll.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn a_coarse_short_benchmark_writes_its_table_plot_and_analysis() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("bm");
+    let o = Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .current_dir(root())
+        .args(["benchmark", "spheric9", "--only", "empty,water", "--quiet", "--set", "end_time=2.0", "--set"])
+        .arg(r#"fluid.resolution={"particles_across_depth": 8}"#)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{text}");
+    for f in ["benchmark.json", "benchmark.md", "roll_all.png", "water/timeseries.csv", "water/analysis/analysis.csv", "empty/summary.json"] {
+        assert!(out.join(f).is_file(), "{f} missing:\n{text}");
+    }
+    let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("benchmark.json")).unwrap()).unwrap();
+    let rows = t["conditions"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let (empty, water) = (&rows[0], &rows[1]);
+    assert_eq!((empty["condition"].as_str(), water["condition"].as_str()), (Some("empty"), Some("water")));
+    // Each row's maxima are its run's summary's.
+    for (r, dir) in [(empty, "empty"), (water, "water")] {
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join(dir).join("summary.json")).unwrap()).unwrap();
+        assert_eq!(r["max_abs_phi_deg"]["all"], s["max_abs_phi_deg"]["all"]);
+    }
+    // The 0-20 and 0-30 windows were not reached in 2 s; the whole run's indicator is
+    // 1 - water / empty, and the water damps the first two seconds' roll a little.
+    assert!(water["max_abs_phi_deg"]["0-20"].is_null());
+    let (e, w) = (empty["max_abs_phi_deg"]["all"].as_f64().unwrap(), water["max_abs_phi_deg"]["all"].as_f64().unwrap());
+    let ind = water["damping_indicator"]["all"].as_f64().unwrap();
+    assert!((ind - (1.0 - w / e)).abs() < 1e-12);
+    assert!(ind > 0.0 && ind < 0.2 && w > 1.0, "2 s of roll: empty {e} deg, water {w} deg");
+    assert_eq!(water["document_indicator"].as_f64(), Some(0.76));
+    assert!(water["particles"].as_f64().unwrap() > 500.0);
+    // The water run against the measured water roll, window by window.
+    let a = std::fs::read_to_string(out.join("water/analysis/analysis.csv")).unwrap();
+    assert!(a.lines().any(|l| l.starts_with("\"measured, water (moment inferred)\"") || l.starts_with("measured, water")), "{a}");
+    assert!(a.lines().any(|l| l.starts_with("water,")), "{a}");
+    // A condition the benchmark does not know.
+    let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(["benchmark", "spheric9", "--only", "honey"]).output().unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("honey"));
+}
