@@ -54,7 +54,7 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         // A liquid run with a measured roll: its moment and energy budget against the
         // moment the record implies (`slosh analyse`), in `<label>/analysis/`.
         if case.reference.is_some() && case.fluid.is_some() {
-            crate::analyse::analyse(&case, &[dir.clone()], 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
+            crate::analyse::analyse(&case, std::slice::from_ref(&dir), 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
         }
         results.push((c.label.clone(), case, r.summary, ts));
     }
