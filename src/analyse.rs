@@ -249,20 +249,10 @@ fn plot(path: &Path, title: &str, sources: &[(String, Vec<WindowFigures>)]) -> R
         for (k, (label, rows)) in sources.iter().enumerate() {
             let c = crate::plot::color(k);
             let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.amplitude_deg, pick(r))).filter(|p| p.1.is_finite()).collect();
-            chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-                .map_err(|e| anyhow!("{e}"))?
-                .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            crate::plot::labelled_line(&mut chart, pts.clone(), c, label)?;
             chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled()))).map_err(|e| anyhow!("{e}"))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+        crate::plot::legend(&mut chart)?;
     }
     root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())

@@ -29,6 +29,37 @@ pub fn color(k: usize) -> RGBColor {
     COLORS[k % COLORS.len()]
 }
 
+/// A chart with f64 axes.
+pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// Draws a labelled line of colour `c`, two pixels wide.
+pub fn labelled_line<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, pts: Vec<(f64, f64)>, c: RGBColor, label: &str) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+        .map_err(|e| anyhow!("{e}"))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    Ok(())
+}
+
+/// Draws the legend in the upper left corner.
+pub fn legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
 /// Draws roll angle [deg] against time for several runs and an optional measured record.
 pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference: Option<(String, &RollHistory)>) -> Result<()> {
     register_font();
@@ -65,19 +96,9 @@ pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference
         let c = COLORS[k % COLORS.len()];
         let step = (t.len() / 20000).max(1);
         let pts: Vec<(f64, f64)> = t.iter().zip(phi.iter()).step_by(step).map(|(a, b)| (*a, *b)).collect();
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(|e| anyhow!("{e}"))?
-            .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        labelled_line(&mut chart, pts, c, name)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
 }

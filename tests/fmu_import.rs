@@ -24,13 +24,12 @@ fn fmu_case(dir: &Path, fmu: &Path, params: serde_json::Value) -> std::path::Pat
     p
 }
 
-/// `slosh run` with the exported FMU in the structure slot writes the same roll history,
-/// bit for bit, as the native empty-tank case.
-#[test]
-fn importer_runs_exported_fmu_identical_to_native() {
-    let dir = scratch("import-empty");
+/// `slosh run` with `fmu` in the structure slot must write the same roll history, bit
+/// for bit, as the native empty-tank case.
+fn assert_run_matches_native(fmu: &Path, scratch_name: &str) {
+    let dir = scratch(scratch_name);
     let native = run_case(&root().join("cases/spheric9_empty.json"), &dir.join("native"));
-    let case = fmu_case(&dir, &exported_fmu(), serde_json::json!({ "K_df": 0.54, "mass_motion": 1 }));
+    let case = fmu_case(&dir, fmu, serde_json::json!({ "K_df": 0.54, "mass_motion": 1 }));
     let imported = run_case(&case, &dir.join("fmu"));
     let cols = ["t_s", "xi_m", "phi_rad", "phi_dot_rad_s", "phi_ddot_rad_s2", "work_structure_j"];
     let a = columns(&native.join("timeseries.csv"), &cols);
@@ -38,27 +37,22 @@ fn importer_runs_exported_fmu_identical_to_native() {
     assert_eq!(a[0].len(), 31501);
     for (k, name) in cols.iter().enumerate() {
         let same = a[k].iter().zip(&b[k]).all(|(x, y)| x.to_bits() == y.to_bits());
-        assert!(same, "column {name} differs between the native and the imported run");
+        assert!(same, "column {name} differs between the native and the imported run of {}", fmu.display());
     }
     let peak = a[2].iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees();
     assert!(peak > 30.0);
 }
 
+/// The exported FMI 2.0 FMU in the structure slot gives the native run.
+#[test]
+fn importer_runs_exported_fmu_identical_to_native() {
+    assert_run_matches_native(&exported_fmu(), "import-empty");
+}
+
 /// The same with the FMI 3.0 FMU: its enumeration `mass_motion` is an Int64.
 #[test]
 fn importer_runs_exported_fmi3_fmu_identical_to_native() {
-    let dir = scratch("import-empty-fmi3");
-    let native = run_case(&root().join("cases/spheric9_empty.json"), &dir.join("native"));
-    let case = fmu_case(&dir, &exported_fmu3(), serde_json::json!({ "K_df": 0.54, "mass_motion": 1 }));
-    let imported = run_case(&case, &dir.join("fmu"));
-    let cols = ["t_s", "xi_m", "phi_rad", "phi_dot_rad_s", "phi_ddot_rad_s2", "work_structure_j"];
-    let a = columns(&native.join("timeseries.csv"), &cols);
-    let b = columns(&imported.join("timeseries.csv"), &cols);
-    assert_eq!(a[0].len(), 31501);
-    for (k, name) in cols.iter().enumerate() {
-        let same = a[k].iter().zip(&b[k]).all(|(x, y)| x.to_bits() == y.to_bits());
-        assert!(same, "column {name} differs between the native and the imported FMI 3.0 run");
-    }
+    assert_run_matches_native(&exported_fmu3(), "import-empty-fmi3");
 }
 
 fn native_component() -> StructureComponent<SphericRoll> {
@@ -71,44 +65,57 @@ fn outputs(c: &mut dyn Component) -> Vec<u64> {
     (1..=5).map(|vr| c.get_real(vr).unwrap().to_bits()).collect()
 }
 
-/// Through the component interface: the imported FMU and the native component step in
-/// lock-step with the same ramped input; saved, restored and serialised states repeat
-/// steps to the bit; and the states are freed (many saved states, no leak of instances).
-#[test]
-fn importer_states_are_bit_identical_to_native() {
-    let mut fmu = FmuComponent::new("fmu", &exported_fmu(), &ImportOptions::default()).unwrap();
+/// Steps the imported FMU and the native component in lock-step for 3 s with the same
+/// input (ramped over each step when the FMU takes input derivatives, else held); every
+/// 500 steps a saved, restored and serialised state must repeat the step to the bit, and
+/// the two must agree to the bit after every step.
+fn lockstep_with_native(fmu: &mut FmuComponent) {
     let mut nat = native_component();
-    assert!(fmu.can_save_state() && fmu.accepts_input_derivatives());
+    let ramp = fmu.accepts_input_derivatives();
     fmu.initialize(0.0).unwrap();
     nat.initialize(0.0).unwrap();
     let h = 1e-3;
     let q = |k: usize| 3.0 * (2.3 * k as f64 * h).sin();
     for k in 0..3000 {
         let t = k as f64 * h;
-        let c: [&mut dyn Component; 2] = [&mut fmu, &mut nat];
+        let c: [&mut dyn Component; 2] = [&mut *fmu, &mut nat];
         for comp in c {
             comp.set_real(0, q(k)).unwrap();
-            comp.set_real_input_derivative(0, (q(k + 1) - q(k)) / h).unwrap();
+            if ramp {
+                comp.set_real_input_derivative(0, (q(k + 1) - q(k)) / h).unwrap();
+            }
         }
         if k % 500 == 0 {
             let s = fmu.save_state().unwrap();
             fmu.do_step(t, h).unwrap();
-            let first = outputs(&mut fmu);
+            let first = outputs(fmu);
             let bytes = fmu.serialize_state(&s).unwrap();
             fmu.restore_state(&s).unwrap();
             fmu.do_step(t, h).unwrap();
-            assert_eq!(outputs(&mut fmu), first, "repeat after restore at t = {t}");
+            assert_eq!(outputs(fmu), first, "repeat after restore at t = {t}");
             let s2 = fmu.deserialize_state(&bytes).unwrap();
             fmu.do_step(t + h, h).unwrap();
             fmu.restore_state(&s2).unwrap();
             fmu.do_step(t, h).unwrap();
-            assert_eq!(outputs(&mut fmu), first, "repeat after deserialise at t = {t}");
+            assert_eq!(outputs(fmu), first, "repeat after deserialise at t = {t}");
         } else {
             fmu.do_step(t, h).unwrap();
         }
         nat.do_step(t, h).unwrap();
-        assert_eq!(outputs(&mut fmu), outputs(&mut nat), "imported and native differ at t = {}", t + h);
+        assert_eq!(outputs(fmu), outputs(&mut nat), "imported (FMI {}) and native differ at t = {}", fmu.fmi_major_version(), t + h);
     }
+    assert!(f64::from_bits(outputs(&mut nat)[0]).abs() > 0.01, "the roll must move");
+}
+
+/// Through the component interface: the imported FMU and the native component step in
+/// lock-step with the same ramped input; saved, restored and serialised states repeat
+/// steps to the bit; and the states are freed (many saved states, no leak of instances).
+#[test]
+fn importer_states_are_bit_identical_to_native() {
+    let mut fmu = FmuComponent::new("fmu", &exported_fmu(), &ImportOptions::default()).unwrap();
+    assert!(fmu.can_save_state() && fmu.accepts_input_derivatives());
+    assert_eq!(fmu.fmi_major_version(), 2);
+    lockstep_with_native(&mut fmu);
 }
 
 /// Through the component interface with FMI 3.0: inputs held over each step (FMI 3.0
@@ -118,7 +125,6 @@ fn importer_states_are_bit_identical_to_native() {
 fn fmi3_importer_states_are_bit_identical_to_native() {
     let mut fmu = FmuComponent::new("fmu3", &exported_fmu3(), &ImportOptions::default()).unwrap();
     assert_eq!(fmu.fmi_major_version(), 3);
-    let mut nat = native_component();
     assert!(fmu.can_save_state() && !fmu.accepts_input_derivatives());
     assert!(fmu.set_real_input_derivative(0, 1.0).unwrap_err().to_string().contains("FMI 3.0"));
     fmu.set_parameter("K_df", &slosh_fmu::ParamValue::Number(0.54)).unwrap();
@@ -126,35 +132,7 @@ fn fmi3_importer_states_are_bit_identical_to_native() {
     assert_eq!(fmu.get_integer("mass_motion").unwrap(), 1);
     let e = fmu.set_parameter("mass_motion", &slosh_fmu::ParamValue::Number(1.5)).unwrap_err().to_string();
     assert!(e.contains("mass_motion"), "{e}");
-    fmu.initialize(0.0).unwrap();
-    nat.initialize(0.0).unwrap();
-    let h = 1e-3;
-    let q = |k: usize| 3.0 * (2.3 * k as f64 * h).sin();
-    for k in 0..3000 {
-        let t = k as f64 * h;
-        fmu.set_real(0, q(k)).unwrap();
-        nat.set_real(0, q(k)).unwrap();
-        if k % 500 == 0 {
-            let s = fmu.save_state().unwrap();
-            fmu.do_step(t, h).unwrap();
-            let first = outputs(&mut fmu);
-            let bytes = fmu.serialize_state(&s).unwrap();
-            fmu.restore_state(&s).unwrap();
-            fmu.do_step(t, h).unwrap();
-            assert_eq!(outputs(&mut fmu), first, "repeat after restore at t = {t}");
-            let s2 = fmu.deserialize_state(&bytes).unwrap();
-            fmu.do_step(t + h, h).unwrap();
-            fmu.restore_state(&s2).unwrap();
-            fmu.do_step(t, h).unwrap();
-            assert_eq!(outputs(&mut fmu), first, "repeat after deserialise at t = {t}");
-        } else {
-            fmu.do_step(t, h).unwrap();
-        }
-        nat.do_step(t, h).unwrap();
-        assert_eq!(outputs(&mut fmu), outputs(&mut nat), "imported FMI 3.0 and native differ at t = {}", t + h);
-    }
-    let peak = f64::from_bits(outputs(&mut nat)[0]).abs();
-    assert!(peak > 0.0);
+    lockstep_with_native(&mut fmu);
 }
 
 /// A PythonFMU FMU declares canGetAndSetFMUstate="false": the importer says so, and
