@@ -185,7 +185,12 @@ pub fn analyse(case: &Case, runs: &[PathBuf], window: f64, out: &Path) -> Result
         sources.push(s);
     }
     for r in runs {
-        sources.push(run_series(r)?);
+        let mut series = run_series(r)?;
+        // Two runs in folders of the same name keep apart by their paths.
+        if sources.iter().any(|s: &MomentSeries| s.label == series.label) {
+            series.label = r.display().to_string();
+        }
+        sources.push(series);
     }
     if sources.is_empty() {
         bail!("nothing to analyse: the case names no reference and no --run was given");
