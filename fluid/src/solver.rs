@@ -469,10 +469,14 @@ where
         self.check()
     }
 
-    /// Every fluid particle finite and inside the tank (one spacing of tolerance).
+    /// Every fluid particle finite and inside the tank, or at most half the kernel
+    /// support inside a wall: the dummy layers are a support thick, so a particle that
+    /// an impact has pushed into the wall up to there still has wall particles beyond
+    /// it to push it back (a jet that hits the lid corner at 24 particles across does
+    /// that); deeper, it is lost.
     fn check(&self) -> Result<(), FluidError> {
         let tank = &self.ctx.set.tank;
-        let tol = self.ctx.set.dx;
+        let tol = 0.5 * self.ctx.kernel.support();
         for (i, ((x, v), r)) in self.fluid.x().iter().zip(self.fluid.v()).zip(self.fluid.rho()).enumerate() {
             if !(x[0].is_finite() && x[1].is_finite()) {
                 return Err(FluidError::NonFinite { time: self.t, quantity: "position", index: i });
