@@ -607,18 +607,25 @@ fn check(field: &str, value: f64, ok: bool, why: &str) -> Result<()> {
 }
 
 impl Case {
+    /// The case file as a JSON document with `overrides` (`KEY=VALUE`) applied, before
+    /// it is read into a [`Case`] (a syntax error names the line and column).
+    pub fn document(path: &Path, overrides: &[String]) -> Result<serde_json::Value> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read case file `{}`", path.display()))?;
+        let mut v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        for o in overrides {
+            apply_override(&mut v, o).with_context(|| format!("override `{o}`"))?;
+        }
+        Ok(v)
+    }
+
     /// Reads a case file, applies overrides `a.b.c=VALUE` (VALUE is JSON, or a bare
     /// string), then parses and validates it.
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read case file `{}`", path.display()))?;
         let mut case: Case = if overrides.is_empty() {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read case file `{}`", path.display()))?;
             serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         } else {
-            let mut v: serde_json::Value =
-                serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            for o in overrides {
-                apply_override(&mut v, o).with_context(|| format!("override `{o}`"))?;
-            }
+            let v = Self::document(path, overrides)?;
             serde_json::from_value(v).map_err(|e| anyhow::anyhow!("{} (with overrides {overrides:?}): {e}", path.display()))?
         };
         case.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();

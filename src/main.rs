@@ -7,6 +7,7 @@ mod benchmark;
 mod build;
 mod case;
 mod fmu_cmd;
+mod identify;
 mod moment_plot;
 mod plot;
 mod reference;
@@ -105,6 +106,38 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
         /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Fit case numbers to the case's measured roll (system identification): groups of
+    /// keys, each moved by one positive factor, minimise the RMS difference from the
+    /// reference by Nelder-Mead; writes identify.csv, identify.json and the fitted run.
+    Identify {
+        /// The case file (JSON); it must have a `reference`.
+        case: PathBuf,
+        /// An unknown: a case key, or keys joined by `+` that move by one factor
+        /// (`structure.params.I0+structure.params.S_G` keeps omega_0); repeat for more.
+        #[arg(long = "param", required = true)]
+        params: Vec<String>,
+        /// The misfit window START,END [s] [default: the run within the record].
+        #[arg(long, value_delimiter = ',', num_args = 1, value_name = "START,END")]
+        window: Option<Vec<f64>>,
+        /// The start simplex's step, a fraction of each start value.
+        #[arg(long, default_value_t = 0.05)]
+        step: f64,
+        /// Stop when the simplex's RMS values agree to this [deg] (standard deviation).
+        #[arg(long, default_value_t = 1e-5)]
+        tol: f64,
+        /// At most this many Nelder-Mead iterations.
+        #[arg(long, default_value_t = 200)]
+        max_iterations: u64,
+        /// Output folder [default: results/<case name>/identify/].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a case value before the fit, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Do not print each evaluation.
         #[arg(long)]
         quiet: bool,
     },
@@ -246,6 +279,22 @@ fn real_main() -> Result<()> {
             let cases = sweep::cases(&case, &overrides, &param, &values)?;
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(&cases[0].name).join(format!("sweep_{param}")));
             sweep::sweep(&cases, &param, &values, &out, !quiet)?;
+            println!("outputs in {}", out.display());
+            Ok(())
+        }
+        Command::Identify { case, params, window, step, tol, max_iterations, out, overrides, quiet } => {
+            let window = match window.as_deref() {
+                None => None,
+                Some([a, b]) => Some((*a, *b)),
+                Some(w) => anyhow::bail!("--window takes START,END, got {} numbers", w.len()),
+            };
+            let groups = identify::groups(&case, &overrides, &params)?;
+            let name = case::Case::load_with(&case, &overrides)?.name;
+            let out = out.unwrap_or_else(|| PathBuf::from("results").join(name).join("identify"));
+            let s = identify::Settings { case_file: case, overrides, groups, window, step, tol, max_iterations, verbose: !quiet };
+            let fit = identify::identify(&s, &out)?;
+            print!("{}", identify::report(&s, &fit));
+            println!("fitted: {}", identify::fitted_overrides(&s, &fit).iter().map(|o| format!("--set {o}")).collect::<Vec<_>>().join(" "));
             println!("outputs in {}", out.display());
             Ok(())
         }
