@@ -22,6 +22,36 @@ use crate::{null, slice, slice_mut, with};
 type Instance = *mut c_void;
 type Vrs = *const u32;
 
+/// The value references and values of a scalar get or set: neither pointer null while
+/// its count is positive, and one value per reference (every variable is a scalar).
+///
+/// # Safety
+/// The pointers must be valid for their counts.
+unsafe fn scalars<'a, T>(vr: Vrs, n: usize, values: *const T, n_values: usize) -> Result<(&'a [u32], &'a [T]), SlaveError> {
+    let r = unsafe { slice(vr, n) }.ok_or_else(|| null("valueReferences"))?;
+    let v = unsafe { slice(values, n_values) }.ok_or_else(|| null("values"))?;
+    same_count(n, n_values)?;
+    Ok((r, v))
+}
+
+/// [`scalars`] for a get: the values are written.
+///
+/// # Safety
+/// As for [`scalars`].
+unsafe fn scalars_mut<'a, T>(vr: Vrs, n: usize, values: *mut T, n_values: usize) -> Result<(&'a [u32], &'a mut [T]), SlaveError> {
+    let r = unsafe { slice(vr, n) }.ok_or_else(|| null("valueReferences"))?;
+    let v = unsafe { slice_mut(values, n_values) }.ok_or_else(|| null("values"))?;
+    same_count(n, n_values)?;
+    Ok((r, v))
+}
+
+fn same_count(n: usize, n_values: usize) -> Result<(), SlaveError> {
+    if n != n_values {
+        return Err(SlaveError::error(format!("{n} value references but {n_values} values (all are scalars)")));
+    }
+    Ok(())
+}
+
 /// `fmi3GetVersion`.
 #[no_mangle]
 pub extern "C" fn fmi3GetVersion() -> *const c_char {
@@ -165,11 +195,7 @@ pub unsafe extern "C" fn fmi3Reset(c: Instance) -> c_int {
 pub unsafe extern "C" fn fmi3GetFloat64(c: Instance, vr: Vrs, n: usize, values: *mut f64, n_values: usize) -> c_int {
     unsafe {
         with(c, "fmi3GetFloat64", |s| {
-            let vr = slice(vr, n).ok_or_else(|| null("valueReferences"))?;
-            let out = slice_mut(values, n_values).ok_or_else(|| null("values"))?;
-            if n != n_values {
-                return Err(SlaveError::error(format!("{n} value references but {n_values} values (all are scalars)")));
-            }
+            let (vr, out) = scalars_mut(vr, n, values, n_values)?;
             for (o, &r) in out.iter_mut().zip(vr) {
                 *o = if r == VR3_TIME { s.time() } else { s.get_real(r)? };
             }
@@ -183,11 +209,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(c: Instance, vr: Vrs, n: usize, values: 
 pub unsafe extern "C" fn fmi3SetFloat64(c: Instance, vr: Vrs, n: usize, values: *const f64, n_values: usize) -> c_int {
     unsafe {
         with(c, "fmi3SetFloat64", |s| {
-            let vr = slice(vr, n).ok_or_else(|| null("valueReferences"))?;
-            let v = slice(values, n_values).ok_or_else(|| null("values"))?;
-            if n != n_values {
-                return Err(SlaveError::error(format!("{n} value references but {n_values} values (all are scalars)")));
-            }
+            let (vr, v) = scalars(vr, n, values, n_values)?;
             vr.iter().zip(v).try_for_each(|(&r, &x)| if r == VR3_TIME { Err(SlaveError::error("time cannot be set")) } else { s.set_real(r, x) })
         })
     }
@@ -206,8 +228,7 @@ fn law_vr(r: u32) -> Result<u32, SlaveError> {
 pub unsafe extern "C" fn fmi3GetInt64(c: Instance, vr: Vrs, n: usize, values: *mut i64, n_values: usize) -> c_int {
     unsafe {
         with(c, "fmi3GetInt64", |s| {
-            let vr = slice(vr, n).ok_or_else(|| null("valueReferences"))?;
-            let out = slice_mut(values, n_values).ok_or_else(|| null("values"))?;
+            let (vr, out) = scalars_mut(vr, n, values, n_values)?;
             for (o, &r) in out.iter_mut().zip(vr) {
                 *o = s.get_integer(law_vr(r)?)? as i64;
             }
@@ -221,8 +242,7 @@ pub unsafe extern "C" fn fmi3GetInt64(c: Instance, vr: Vrs, n: usize, values: *m
 pub unsafe extern "C" fn fmi3SetInt64(c: Instance, vr: Vrs, n: usize, values: *const i64, n_values: usize) -> c_int {
     unsafe {
         with(c, "fmi3SetInt64", |s| {
-            let vr = slice(vr, n).ok_or_else(|| null("valueReferences"))?;
-            let v = slice(values, n_values).ok_or_else(|| null("values"))?;
+            let (vr, v) = scalars(vr, n, values, n_values)?;
             vr.iter().zip(v).try_for_each(|(&r, &x)| {
                 let x = i32::try_from(x).map_err(|_| SlaveError::error(format!("mass_motion = {x} is not a law")))?;
                 s.set_integer(law_vr(r)?, x)
@@ -244,8 +264,7 @@ fn file_vr(r: u32) -> Result<u32, SlaveError> {
 pub unsafe extern "C" fn fmi3GetString(c: Instance, vr: Vrs, n: usize, values: *mut *const c_char, n_values: usize) -> c_int {
     unsafe {
         with(c, "fmi3GetString", |s| {
-            let vr = slice(vr, n).ok_or_else(|| null("valueReferences"))?;
-            let out = slice_mut(values, n_values).ok_or_else(|| null("values"))?;
+            let (vr, out) = scalars_mut(vr, n, values, n_values)?;
             let inner: Vec<u32> = vr.iter().map(|&r| file_vr(r)).collect::<Result<_, _>>()?;
             for (o, p) in out.iter_mut().zip(s.get_strings(&inner)?) {
                 *o = p;
@@ -260,8 +279,7 @@ pub unsafe extern "C" fn fmi3GetString(c: Instance, vr: Vrs, n: usize, values: *
 pub unsafe extern "C" fn fmi3SetString(c: Instance, vr: Vrs, n: usize, values: *const *const c_char, n_values: usize) -> c_int {
     unsafe {
         with(c, "fmi3SetString", |s| {
-            let vr = slice(vr, n).ok_or_else(|| null("valueReferences"))?;
-            let v = slice(values, n_values).ok_or_else(|| null("values"))?;
+            let (vr, v) = scalars(vr, n, values, n_values)?;
             vr.iter().zip(v).try_for_each(|(&r, &p)| {
                 let text = c_str(p).ok_or_else(|| null("values[i]"))?;
                 s.set_string(file_vr(r)?, &text)
@@ -401,3 +419,50 @@ unsupported!(fmi3GetNumberOfContinuousStates(n: *mut usize) "co-simulation only"
 unsupported!(fmi3EnterStepMode() "the FMU has no event mode: it is in step mode after initialisation");
 unsupported!(fmi3GetOutputDerivatives(vr: Vrs, n: usize, orders: *const i32, v: *mut f64, nv: usize) "maxOutputDerivativeOrder is 0");
 unsupported!(fmi3ActivateModelPartition(clock: u32, t: f64) "co-simulation only");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every scalar get and set refuses a value count that differs from the reference
+    /// count, and null arrays, with fmi3Error; matching calls work.
+    #[test]
+    fn scalar_calls_check_their_counts() {
+        let token = std::ffi::CString::new(roll::GUID).unwrap();
+        let e = Status::Error as c_int;
+        unsafe {
+            let c = fmi3InstantiateCoSimulation(
+                c"x".as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                None,
+                std::ptr::null(),
+            );
+            assert!(!c.is_null());
+            let t = [VR3_TIME, VR3_TIME];
+            let mut f = [0.0f64; 2];
+            assert_eq!(fmi3GetFloat64(c, t.as_ptr(), 2, f.as_mut_ptr(), 2), 0);
+            assert_eq!(fmi3GetFloat64(c, t.as_ptr(), 2, f.as_mut_ptr(), 1), e);
+            assert_eq!(fmi3GetFloat64(c, t.as_ptr(), 1, std::ptr::null_mut(), 1), e);
+            let law = [VR3_MASS_MOTION];
+            let mut i = [0i64; 2];
+            assert_eq!(fmi3GetInt64(c, law.as_ptr(), 1, i.as_mut_ptr(), 1), 0);
+            assert_eq!(fmi3GetInt64(c, law.as_ptr(), 1, i.as_mut_ptr(), 2), e);
+            assert_eq!(fmi3SetInt64(c, law.as_ptr(), 1, [i[0], 0].as_ptr(), 2), e);
+            assert_eq!(fmi3SetInt64(c, law.as_ptr(), 1, [i[0]].as_ptr(), 1), 0);
+            let file = [VR3_MASS_MOTION_FILE];
+            let mut p = [std::ptr::null::<c_char>(); 2];
+            assert_eq!(fmi3GetString(c, file.as_ptr(), 1, p.as_mut_ptr(), 1), 0);
+            assert_eq!(fmi3GetString(c, file.as_ptr(), 1, p.as_mut_ptr(), 2), e);
+            assert_eq!(fmi3SetString(c, file.as_ptr(), 1, p.as_ptr(), 0), e);
+            fmi3FreeInstance(c);
+        }
+    }
+}
