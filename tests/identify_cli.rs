@@ -131,3 +131,25 @@ fn bad_input_is_refused_with_the_reason() {
     assert_fails_with(&slosh(&["identify", bare.to_str().unwrap(), "--param", "structure.params.K_df", "--out", o]), &["no `reference`"]);
     assert!(!out.exists(), "nothing is written for refused input");
 }
+
+/// The reported range is what it says: moving the fitted dry friction by it raises the
+/// RMS, measured by plain runs, by 10% on either side.
+#[test]
+fn the_reported_range_raises_the_rms_by_ten_percent() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fit");
+    let o = slosh(&["identify", "cases/spheric9_empty.json", "--param", "structure.params.K_df", "--window", "0,30", "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = json(&out.join("identify.json"));
+    let k = r["params"][0]["fitted"][0].as_f64().unwrap();
+    let range = r["params"][0]["range_10pct"][0].as_f64().unwrap();
+    let best = r["rms_fitted_deg"].as_f64().unwrap();
+    assert!(range > 0.001 && range < 0.1 * k, "range {range} N m at K_df {k}");
+    for kk in [k - range, k + range] {
+        let run = dir.path().join("run");
+        let o = slosh(&["run", "cases/spheric9_empty.json", "--set", &format!("structure.params.K_df={kk}"), "--out", run.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let rms = json(&run.join("summary.json"))["reference"]["rms_error_deg_0_30"].as_f64().unwrap();
+        assert!((rms / best - 1.1).abs() < 0.02, "K_df {kk}: RMS {rms} against the best {best}");
+    }
+}
