@@ -187,6 +187,11 @@ impl CostFunction for Problem<'_> {
     type Output = f64;
 
     fn cost(&self, p: &Vec<f64>) -> std::result::Result<f64, argmin::core::Error> {
+        // A point already run (the start, which is checked before the fit and is also a
+        // vertex of the first simplex) is not run again.
+        if let Some(e) = self.log.borrow().iter().find(|e| e.factors == *p) {
+            return Ok(e.rms_deg.unwrap_or(f64::INFINITY));
+        }
         let (rms_deg, error) = match self.residuals(p) {
             Ok(r) => (Some(rms(&r)), None),
             Err(e) => (None, Some(format!("{e:#}"))),
@@ -247,8 +252,11 @@ pub fn identify(s: &Settings, out: &Path) -> Result<Fit> {
     let n = s.groups.len();
     let start = vec![1.0; n];
     // The start run must work: a fit from a point that cannot run means nothing.
-    let r0 = problem.residuals(&start).context("the run at the start values")?;
-    let rms_start = rms(&r0);
+    problem.cost(&start).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let first = problem.log.borrow()[0].clone();
+    let Some(rms_start) = first.rms_deg else {
+        bail!("the run at the start values: {}", first.error.unwrap_or_default());
+    };
     let mut simplex = vec![start.clone()];
     for k in 0..n {
         let mut v = start.clone();
@@ -263,8 +271,7 @@ pub fn identify(s: &Settings, out: &Path) -> Result<Fit> {
     let iterations = res.state().get_iter();
     let termination = format!("{:?}", res.state().get_termination_status());
     let problem = res.problem.problem.expect("the executor hands the problem back");
-    let mut evaluations = problem.log.borrow().clone();
-    evaluations.insert(0, Evaluation { factors: start.clone(), rms_deg: Some(rms_start), error: None });
+    let evaluations = problem.log.borrow().clone();
     let best = evaluations
         .iter()
         .filter(|e| e.rms_deg.is_some())

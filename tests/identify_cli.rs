@@ -28,6 +28,17 @@ fn case_with_record(dir: &Path, record: &[(f64, f64)], end_time: f64) -> std::pa
     path
 }
 
+/// Runs `slosh identify ARGS --out OUT`, asserts it succeeds, and returns its
+/// `identify.json` and what it printed.
+fn fit(args: &[&str], out: &Path) -> (serde_json::Value, String) {
+    let mut a = vec!["identify"];
+    a.extend_from_slice(args);
+    a.extend(["--out", out.to_str().unwrap()]);
+    let o = slosh(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (json(&out.join("identify.json")), String::from_utf8_lossy(&o.stdout).into_owned())
+}
+
 #[test]
 fn recovers_the_friction_of_an_independent_integration() {
     let dir = tempfile::tempdir().unwrap();
@@ -35,21 +46,8 @@ fn recovers_the_friction_of_an_independent_integration() {
     let (k_df, b_phi) = (0.75, 0.20);
     let case = case_with_record(dir.path(), &independent_empty_tank_with(15.0, k_df, b_phi), 15.0);
     let out = dir.path().join("fit");
-    let o = slosh(&[
-        "identify",
-        case.to_str().unwrap(),
-        "--param",
-        "structure.params.K_df",
-        "--param",
-        "structure.params.B_phi",
-        "--tol",
-        "1e-7",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = json(&out.join("identify.json"));
+    let args = [case.to_str().unwrap(), "--param", "structure.params.K_df", "--param", "structure.params.B_phi", "--tol", "1e-7", "--quiet"];
+    let (r, _) = fit(&args, &out);
     let fitted: Vec<f64> = r["params"].as_array().unwrap().iter().map(|p| p["fitted"][0].as_f64().unwrap()).collect();
     let (start, best) = (r["rms_start_deg"].as_f64().unwrap(), r["rms_fitted_deg"].as_f64().unwrap());
     eprintln!("start RMS {start} deg, fitted RMS {best} deg, K_df {}, B_phi {}", fitted[0], fitted[1]);
@@ -75,20 +73,8 @@ fn record_max(r: &[(f64, f64)]) -> f64 {
 fn fits_the_measured_empty_tank_and_shows_dry_and_viscous_friction_trade_off() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fit");
-    let o = slosh(&[
-        "identify",
-        "cases/spheric9_empty.json",
-        "--param",
-        "structure.params.K_df",
-        "--param",
-        "structure.params.B_phi",
-        "--window",
-        "0,30",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = json(&out.join("identify.json"));
+    let args = ["cases/spheric9_empty.json", "--param", "structure.params.K_df", "--param", "structure.params.B_phi", "--window", "0,30"];
+    let (r, stdout) = fit(&args, &out);
     let (start, best) = (r["rms_start_deg"].as_f64().unwrap(), r["rms_fitted_deg"].as_f64().unwrap());
     // The start is the document's rig, within the SPEC's 0.5 deg of the record.
     assert!(start < 0.5, "{start}");
@@ -101,7 +87,6 @@ fn fits_the_measured_empty_tank_and_shows_dry_and_viscous_friction_trade_off() {
     // along the fit's valley more of one does for less of the other.
     let corr = r["factor_correlation"][0][1].as_f64().unwrap();
     assert!(corr < -0.9, "correlation {corr}");
-    let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("fitted: --set structure.params.K_df="), "{stdout}");
 }
 
@@ -138,9 +123,7 @@ fn bad_input_is_refused_with_the_reason() {
 fn the_reported_range_raises_the_rms_by_ten_percent() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fit");
-    let o = slosh(&["identify", "cases/spheric9_empty.json", "--param", "structure.params.K_df", "--window", "0,30", "--quiet", "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = json(&out.join("identify.json"));
+    let (r, _) = fit(&["cases/spheric9_empty.json", "--param", "structure.params.K_df", "--window", "0,30", "--quiet"], &out);
     let k = r["params"][0]["fitted"][0].as_f64().unwrap();
     let range = r["params"][0]["range_10pct"][0].as_f64().unwrap();
     let best = r["rms_fitted_deg"].as_f64().unwrap();
