@@ -4,9 +4,8 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use slosh_coupler::components::{
-    LinearSloshingComponent, PrescribedMotion, PrescribedRoll, RigidLiquid, RigidLiquidParams, SignalTable, Snapshots, SphComponent, StructureComponent,
-};
+use slosh_coupler::components::{LiquidComponent, PrescribedMotion, PrescribedRoll, SignalTable, StructureComponent};
+use slosh_fluid::{LinearSloshingLiquid, RigidLiquid, RigidLiquidParams, Snapshots, SphLiquid};
 use slosh_coupler::{CoSimulation, Component, Implicit, Scheme, System};
 use slosh_structure::{LinearRoll, MassMotion, Sinusoid, SphericRoll, Still, TableColumns, Tabulated};
 
@@ -118,7 +117,8 @@ pub fn fluid_in(case: &Case, out: Option<&std::path::Path>) -> Result<Option<Box
             (Some(iv), Some(o)) => Some(Snapshots { dir: o.join("vtk"), interval: *iv }),
             _ => None,
         };
-        let c = SphComponent::new(FLUID, solver, *threads, *settling_time, snaps)?.with_step_mean_moment(*moment == crate::case::MomentOutput::StepMean);
+        let liquid = SphLiquid::new(solver, *threads, *settling_time, snaps).context("fluid")?;
+        let c = LiquidComponent::new(FLUID, liquid).with_step_mean_moment(*moment == crate::case::MomentOutput::StepMean)?;
         return Ok(Some(Box::new(c)));
     }
     fluid(case)
@@ -135,10 +135,10 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
             let t = data.pop().unwrap_or_default();
             Some(Box::new(SignalTable::new(FLUID, t, vec![("Q_fluid".into(), q)])?))
         }
-        Some(f @ FluidConfig::LinearSloshing { .. }) => Some(Box::new(LinearSloshingComponent::new(FLUID, f.linear_sloshing_params()?).context("fluid")?)),
+        Some(f @ FluidConfig::LinearSloshing { .. }) => Some(Box::new(LiquidComponent::new(FLUID, LinearSloshingLiquid::new(f.linear_sloshing_params()?).context("fluid")?))),
         Some(FluidConfig::RigidLiquid { added_inertia, mass, com_x, com_y, g }) => {
             let p = RigidLiquidParams { added_inertia: *added_inertia, mass: *mass, com_x: *com_x, com_y: *com_y, g: *g };
-            Some(Box::new(RigidLiquid::new(FLUID, p).context("fluid")?))
+            Some(Box::new(LiquidComponent::new(FLUID, RigidLiquid::new(p).context("fluid")?)))
         }
     })
 }

@@ -4,7 +4,7 @@
 //! # The model problem
 //!
 //! A structure `I_s phi'' + c phi' + k phi = Q` coupled to the rigid liquid
-//! ([`crate::components::RigidLiquid`]), `Q = -I_a phi'' + Q_g(phi)`, with the
+//! ([`slosh_fluid::RigidLiquid`]), `Q = -I_a phi'' + Q_g(phi)`, with the
 //! added-inertia ratio `r = I_a / I_s`. The coupled system is the oscillator
 //! `(I_s + I_a) phi'' + c phi' + k phi = Q_g(phi)`, stable for any `r`; a partitioned
 //! scheme may not be.

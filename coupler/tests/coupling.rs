@@ -2,7 +2,8 @@
 //! `I_s phi'' + c phi' + k phi = Q` and a frozen liquid `Q = -I_a phi'' + Q_g(phi)`,
 //! whose coupled solution and stability limits are known in closed form.
 
-use slosh_coupler::components::{RigidLiquid, RigidLiquidParams, StructureComponent};
+use slosh_coupler::components::{LiquidComponent, StructureComponent};
+use slosh_fluid::{RigidLiquid, RigidLiquidParams};
 use slosh_coupler::stability::{assess, explicit_limit, explicit_serial_limit, relaxation_limit, ExplicitKind};
 use slosh_coupler::{
     AcceleratorConfig, Causality, CoSimulation, Component, ComponentError, CouplingError, Implicit, OnNonConvergence, Predictor,
@@ -33,7 +34,7 @@ impl Problem {
     fn system(&self) -> System {
         let mut sys = System::new();
         let p = RigidLiquidParams { added_inertia: self.i_a, mass: self.mass, com_x: 0.0, com_y: -0.2, g: 9.81 };
-        sys.add(Box::new(RigidLiquid::new("fluid", p).unwrap())).unwrap();
+        sys.add(Box::new(LiquidComponent::new("fluid", RigidLiquid::new(p).unwrap()))).unwrap();
         let (c, phi0, w0) = if self.accuracy { (0.0, 0.0, W0) } else { (C, PHI0, 0.0) };
         let lp = LinearRollParams { inertia: self.i_s, damping: c, stiffness: K, moment: 0.0 };
         let model = LinearRoll::new(lp, 0.0, phi0, w0, self.substep).unwrap();
@@ -363,7 +364,8 @@ fn warn_mode_goes_on_and_flags_the_step() {
 /// serial, linear predictor) at 1 ms, against an amplitude of 0.0154 rad.
 #[test]
 fn the_modal_liquid_coupled_matches_its_monolithic_solution() {
-    use slosh_coupler::components::LinearSloshingComponent;
+    use slosh_coupler::components::LiquidComponent;
+    use slosh_fluid::LinearSloshingLiquid;
     use slosh_fluid::linear_sloshing::{LinearSloshing, LinearSloshingParams, ModalDamping};
     let lp = LinearSloshingParams { modes: 8, damping: ModalDamping::Ratio { zeta: 0.02 }, ..Default::default() };
     let (i_s, k, w0) = (26.9, 286.45, 0.05);
@@ -418,7 +420,7 @@ fn the_modal_liquid_coupled_matches_its_monolithic_solution() {
         ("explicit serial", Scheme::ExplicitSerial),
     ] {
         let mut sys = System::new();
-        sys.add(Box::new(LinearSloshingComponent::new("fluid", lp).unwrap())).unwrap();
+        sys.add(Box::new(LiquidComponent::new("fluid", LinearSloshingLiquid::new(lp).unwrap()))).unwrap();
         let roll = LinearRoll::new(LinearRollParams { inertia: i_s, damping: 0.0, stiffness: k, moment: 0.0 }, 0.0, 0.0, w0, 1e-4).unwrap();
         sys.add(Box::new(StructureComponent::new("structure", roll))).unwrap();
         sys.connect("fluid.Q_fluid", "structure.Q_fluid").unwrap();

@@ -1,14 +1,14 @@
 //! The SPH component through the component interface: repeatable steps after
 //! restore_state, bit-exact serialisation, thread-count independence.
 
-use slosh_coupler::components::{PrescribedMotion, PrescribedRoll, SphComponent};
+use slosh_coupler::components::{LiquidComponent, PrescribedMotion, PrescribedRoll};
 use slosh_coupler::{get_by_name, set_by_name, Component};
-use slosh_fluid::{Kinematics, SphConfig};
+use slosh_fluid::{Kinematics, SphConfig, SphLiquid};
 
-fn component(threads: usize) -> SphComponent {
+fn component(threads: usize) -> LiquidComponent<SphLiquid<2>> {
     let cfg = SphConfig { dx: 0.092 / 8.0, ..Default::default() };
     let solver = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
-    SphComponent::new("fluid", solver, threads, 0.0, None).unwrap()
+    LiquidComponent::new("fluid", SphLiquid::new(solver, threads, 0.0, None).unwrap())
 }
 
 fn drive(c: &mut dyn Component, t: f64, dt: f64) -> Vec<u64> {
@@ -36,11 +36,11 @@ fn restore_repeats_a_step_bit_for_bit_and_serialises_exactly() {
     let saved = c.save_state().unwrap();
     let bytes = c.serialize_state(&saved).unwrap();
     let first = drive(&mut c, 5.0 * dt, dt);
-    let after_first = c.solver().save().to_bytes();
+    let after_first = c.liquid().solver().save().to_bytes();
     c.restore_state(&saved).unwrap();
     let again = drive(&mut c, 5.0 * dt, dt);
     assert_eq!(first, again);
-    assert_eq!(after_first, c.solver().save().to_bytes());
+    assert_eq!(after_first, c.liquid().solver().save().to_bytes());
     // From bytes, in a fresh component.
     let mut d = component(2);
     d.initialize(0.0).unwrap();

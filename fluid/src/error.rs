@@ -56,6 +56,17 @@ pub enum FluidError {
         /// Its value.
         value: f64,
     },
+    /// A liquid model refused a setting or a parameter (the message names it).
+    #[error("{0}")]
+    Invalid(String),
+    /// A value became non-finite or a step failed in a model without particles.
+    #[error("at t = {time} s {message}")]
+    StepFailed {
+        /// Time \[s\].
+        time: f64,
+        /// What happened.
+        message: String,
+    },
     /// A serialised state could not be read.
     #[error("cannot read a serialised fluid state: {0}")]
     BadState(String),

@@ -55,6 +55,9 @@
 
 use std::f64::consts::PI;
 
+use crate::error::FluidError;
+use crate::liquid::{Liquid, LiquidVariable, RollKinematics};
+
 /// How the modes are damped.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case", tag = "model", deny_unknown_fields)]
@@ -328,6 +331,102 @@ impl LinearSloshing {
                 s[1] = y[j][1] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
             }
         }
+    }
+}
+
+/// The modal liquid as a [`Liquid`]: the modes of [`LinearSloshing`] with the moment at
+/// the communication point, the right-wall elevation and the work of the moment on the
+/// roll (trapezoidal per step, with the model's own inputs).
+///
+/// The moment depends on `phi''` at the same instant (the liquid's inertia); it is
+/// computed at the end of each step from the kinematics then standing.
+#[derive(Clone, Debug)]
+pub struct LinearSloshingLiquid {
+    model: LinearSloshing,
+    state: LinearSloshingState,
+}
+
+/// The saved state of a [`LinearSloshingLiquid`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LinearSloshingState {
+    t: f64,
+    modes: Vec<[f64; 2]>,
+    kinematics: [f64; 3],
+    q: f64,
+    work: f64,
+}
+
+const LINEAR_VARIABLES: [LiquidVariable; 2] = [
+    LiquidVariable::output("eta_right", "m", "free-surface elevation at the right wall, tank frame"),
+    LiquidVariable::output("work_fluid", "J", "work of Q_fluid on the roll, with the component's inputs"),
+];
+
+impl LinearSloshingLiquid {
+    /// The modal liquid of `params`, level and at rest until initialised.
+    pub fn new(params: LinearSloshingParams) -> Result<Self, FluidError> {
+        let model = LinearSloshing::new(params).map_err(FluidError::Invalid)?;
+        let state = LinearSloshingState { t: 0.0, modes: model.state().to_vec(), kinematics: [0.0; 3], q: 0.0, work: 0.0 };
+        Ok(Self { model, state })
+    }
+
+    /// The model (constants and modal state).
+    pub fn model(&self) -> &LinearSloshing {
+        &self.model
+    }
+}
+
+impl Liquid for LinearSloshingLiquid {
+    type State = LinearSloshingState;
+
+    fn model_name(&self) -> &'static str {
+        "linear_sloshing"
+    }
+    fn variables(&self) -> &[LiquidVariable] {
+        &LINEAR_VARIABLES
+    }
+    fn variable(&self, index: usize) -> f64 {
+        match index {
+            0 => self.model.right_wall_elevation(),
+            _ => self.state.work,
+        }
+    }
+    fn initialize(&mut self, t0: f64, kinematics: [f64; 3]) -> Result<(), FluidError> {
+        self.state.t = t0;
+        self.model.rest_at(kinematics[0]);
+        self.state.modes = self.model.state().to_vec();
+        self.state.kinematics = kinematics;
+        self.state.q = self.model.moment(kinematics);
+        self.state.work = 0.0;
+        Ok(())
+    }
+    fn advance(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
+        let (q0, w0) = (self.state.q, kinematics.value[1]);
+        self.model.advance(dt, |tau| kinematics.at(tau));
+        let end = kinematics.at(dt);
+        let q = self.model.moment(end);
+        if !q.is_finite() {
+            return Err(FluidError::StepFailed { time: t, message: format!("the linear-sloshing moment {q} is not finite") });
+        }
+        self.state.work += 0.5 * dt * (q0 * w0 + q * end[1]);
+        self.state.q = q;
+        self.state.kinematics = end;
+        self.state.t = t + dt;
+        self.state.modes = self.model.state().to_vec();
+        Ok(())
+    }
+    fn time(&self) -> f64 {
+        self.state.t
+    }
+    fn moment(&self) -> f64 {
+        self.state.q
+    }
+    fn save(&self) -> LinearSloshingState {
+        self.state.clone()
+    }
+    fn restore(&mut self, state: &LinearSloshingState) -> Result<(), FluidError> {
+        self.model.set_state(&state.modes).map_err(FluidError::BadState)?;
+        self.state = state.clone();
+        Ok(())
     }
 }
 

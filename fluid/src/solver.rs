@@ -767,3 +767,27 @@ impl<const D: usize> SolverState<D> {
         Ok(Self { fluid, rates: Rates { a, drho }, x_build, kin: Kinematics { t0, value, slope }, t, q, work, impulse, counters, last_dt })
     }
 }
+
+/// Serialised as the bytes of [`SolverState::to_bytes`] (exact IEEE bit patterns), so
+/// the one state encoding of the liquids carries a solver state to the bit.
+impl<const D: usize> serde::Serialize for SolverState<D> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_bytes(&self.to_bytes())
+    }
+}
+
+impl<'de, const D: usize> serde::Deserialize<'de> for SolverState<D> {
+    fn deserialize<De: serde::Deserializer<'de>>(deserializer: De) -> Result<Self, De::Error> {
+        struct Bytes<const D: usize>;
+        impl<const D: usize> serde::de::Visitor<'_> for Bytes<D> {
+            type Value = SolverState<D>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("the bytes of an SPH solver state")
+            }
+            fn visit_bytes<E: serde::de::Error>(self, b: &[u8]) -> Result<Self::Value, E> {
+                SolverState::from_bytes(b).map_err(E::custom)
+            }
+        }
+        deserializer.deserialize_bytes(Bytes::<D>)
+    }
+}

@@ -1,17 +1,14 @@
-//! Adapters that turn the physics crates' models into [`crate::Component`]s.
+//! Adapters that turn models into [`crate::Component`]s: one generic adapter for every
+//! liquid ([`LiquidComponent`] over [`slosh_fluid::Liquid`]), one for every roll model
+//! ([`StructureComponent`]), and the prescribed signals.
 
-mod linear_sloshing;
-mod rigid_liquid;
+mod liquid;
+mod prescribed;
 mod roll_inputs;
 mod signal_table;
 mod structure;
 
-pub use linear_sloshing::LinearSloshingComponent;
-pub use rigid_liquid::{RigidLiquid, RigidLiquidParams};
+pub use liquid::LiquidComponent;
+pub use prescribed::{PrescribedMotion, PrescribedRoll};
 pub use signal_table::SignalTable;
 pub use structure::{StructureComponent, STRUCTURE_OUTPUTS};
-mod prescribed;
-mod sph;
-
-pub use prescribed::{PrescribedMotion, PrescribedRoll};
-pub use sph::{Snapshots, SphComponent};
