@@ -4,10 +4,10 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use slosh_coupler::components::{LiquidComponent, PrescribedMotion, PrescribedRoll, SignalTable, StructureComponent};
-use slosh_fluid::{LinearSloshingLiquid, RigidLiquid, RigidLiquidParams, Snapshots, SphLiquid};
+use slosh_coupler::components::SignalTable;
+use slosh_fluid::{LinearSloshingLiquid, LiquidComponent, RigidLiquid, RigidLiquidParams, Snapshots, SphLiquid};
 use slosh_coupler::{CoSimulation, Component, Implicit, Scheme, System};
-use slosh_structure::{LinearRoll, MassMotion, Sinusoid, SphericRoll, Still, TableColumns, Tabulated};
+use slosh_structure::{LinearRoll, MassMotion, PrescribedMotion, PrescribedRoll, Sinusoid, SphericRoll, Still, StructureComponent, TableColumns, Tabulated};
 
 use crate::case::{Case, FluidConfig, MassMotionConfig, PrescribedConfig, SchemeName, StructureConfig};
 

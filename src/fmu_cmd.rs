@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Subcommand;
-use slosh_coupler::components::StructureComponent;
+use slosh_structure::StructureComponent;
 use slosh_coupler::Component;
 use slosh_fmu::export::FmiVersion;
 use slosh_structure::{RollParams, SphericRoll, TableColumns, Tabulated};

@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::Path;
 
 use fmu_common::*;
-use slosh_coupler::components::StructureComponent;
+use slosh_structure::StructureComponent;
 use slosh_coupler::Component;
 use slosh_fmu::{FmuComponent, FmuError, ImportOptions};
 use slosh_structure::{RollParams, SphericRoll, TableColumns, Tabulated};

@@ -1,9 +1,9 @@
-//! The coupler: the FMU-shaped component interface, adapters that put the physics
-//! crates behind it, and the co-simulation master that steps connected components
-//! with a coupling scheme.
+//! The co-simulation core: the FMU-shaped component interface and the master that
+//! steps connected components with a coupling scheme. It knows no physics.
 //!
-//! The physics crates (`slosh-structure`, `slosh-fluid`) know nothing of this crate;
-//! the adapters in [`components`] translate their models into [`Component`]s.
+//! The physics crates depend on this one, not the other way round: `slosh-fluid`
+//! turns any liquid model into a [`Component`] (`LiquidComponent`), `slosh-structure`
+//! any roll model (`StructureComponent`); FMUs become components in `slosh-fmu`.
 //!
 //! Coupling: [`Scheme`] (explicit serial, explicit parallel, implicit), [`Predictor`]
 //! of the interface values, [`ConvergenceMeasure`] and [`accelerators::Accelerator`]

@@ -1,4 +1,15 @@
-//! A weakly-compressible SPH solver for a liquid in a rolling tank.
+//! The liquid in the rolling tank: the [`Liquid`] trait, its models, and the one
+//! adapter ([`LiquidComponent`]) that makes any of them a co-simulation component.
+//!
+//! | liquid model | type | what it is |
+//! |---|---|---|
+//! | `sph` | [`SphLiquid`] | weakly-compressible SPH (below), generic over the dimension |
+//! | `linear_sloshing` | [`LinearSloshingLiquid`] | linear potential-flow modes |
+//! | `rigid_liquid` | [`RigidLiquid`] | the liquid frozen as a rigid body |
+//!
+//! Adding a liquid model is one file implementing [`Liquid`] plus one case-file entry.
+//!
+//! # The SPH solver
 //!
 //! Written dimension-generic (`const D: usize` over nalgebra's `SVector<f64, D>`);
 //! the tank set-up ([`SphConfig`]) is 2D. Each physics part sits behind its own trait
@@ -22,6 +33,7 @@
 #![deny(missing_docs)]
 
 mod adami2012;
+mod component;
 mod config;
 mod density_diffusion;
 pub mod depth_friction;
@@ -35,6 +47,7 @@ pub mod liquid;
 mod morris1997;
 pub mod neighbours;
 mod particles;
+mod roll_inputs;
 pub mod rigid_liquid;
 mod solver;
 mod sph_liquid;
@@ -47,6 +60,7 @@ mod wall;
 mod wendland_c2;
 
 pub use adami2012::Adami2012;
+pub use component::LiquidComponent;
 pub use config::{laplacian_lattice_moment, SphConfig, TankSph};
 pub use density_diffusion::DensityDiffusion;
 pub use eos::EquationOfState;

@@ -3,7 +3,7 @@
 //! `modelDescription.xml`.
 //!
 //! The real variables `0..=13` are exactly those of
-//! `slosh_coupler::components::StructureComponent<SphericRoll>` (same names and value
+//! `slosh_structure::StructureComponent<SphericRoll>` (same names and value
 //! references: the FMU forwards them unchanged); the FMU adds the settings that the
 //! native case file gives outside the model's parameters (the mass-motion law, the
 //! initial state, the sub-step).
@@ -443,7 +443,7 @@ fn write_units(x: &mut String) {
 mod tests {
     use super::*;
     use crate::import::{ModelDescription, VarType};
-    use slosh_coupler::components::StructureComponent;
+    use slosh_structure::StructureComponent;
     use slosh_coupler::{Causality, Component};
     use slosh_structure::{SphericRoll, Still};
 

@@ -1,8 +1,11 @@
 //! Structural models of the SPHERIC Test 9 tank.
 //!
-//! The crate knows nothing of the fluid or of the coupler: it offers plain
-//! time-stepping models that advance their own state over a step with a given
-//! (linearly varying) external moment.
+//! The crate knows nothing of the fluid: it offers plain time-stepping models that
+//! advance their own state over a step with a given (linearly varying) external
+//! moment, behind the [`RollModel`] trait, and one generic adapter,
+//! [`StructureComponent`], that puts any of them behind the co-simulation core's
+//! component interface; [`PrescribedRoll`] fills the structure slot with a prescribed
+//! roll instead.
 //!
 //! * [`SphericRoll`]: the benchmark's one-degree-of-freedom roll model with the
 //!   moving mass, linear damping and Coulomb dry friction with true stick and slip.
@@ -18,18 +21,22 @@
 #![deny(missing_docs)]
 
 mod budget;
+mod component;
 mod error;
 mod linear_roll;
 mod mass_motion;
 mod model;
+mod prescribed;
 mod rk4;
 mod spheric_roll;
 
 pub use budget::{local_quadratic_fit, EquivalentLinear, RollPowers};
+pub use component::{StructureComponent, STRUCTURE_OUTPUTS};
 pub use error::StructureError;
 pub use linear_roll::{LinearRoll, LinearRollParams};
 pub use mass_motion::{read_csv_columns, MassMotion, MassState, Sinusoid, Still, Tabulated, TableColumns};
 pub use model::RollModel;
+pub use prescribed::{PrescribedMotion, PrescribedRoll};
 pub use rk4::rk4_step;
 pub use spheric_roll::{FrictionMode, RollParams, RollState, SphericRoll};
 

@@ -1,14 +1,8 @@
-//! Adapters that turn models into [`crate::Component`]s: one generic adapter for every
-//! liquid ([`LiquidComponent`] over [`slosh_fluid::Liquid`]), one for every roll model
-//! ([`StructureComponent`]), and the prescribed signals.
+//! Components that need no physics: a table of signals played back as outputs.
+//!
+//! The physics crates own their adapters: `slosh_fluid::LiquidComponent` turns any
+//! liquid model into a component, `slosh_structure::StructureComponent` any roll model.
 
-mod liquid;
-mod prescribed;
-mod roll_inputs;
 mod signal_table;
-mod structure;
 
-pub use liquid::LiquidComponent;
-pub use prescribed::{PrescribedMotion, PrescribedRoll};
 pub use signal_table::SignalTable;
-pub use structure::{StructureComponent, STRUCTURE_OUTPUTS};

@@ -2,8 +2,6 @@
 //! output, interpolated linearly in time. It drives another component's input (for
 //! example a measured or synthetic `Q_fluid` into the structure).
 
-use std::path::Path;
-
 use crate::component::{Causality, Component, SavedState, ValueRef, Variable};
 use crate::error::ComponentError;
 
@@ -37,16 +35,6 @@ impl SignalTable {
             columns.push(v);
         }
         Ok(Self { name: name.into(), t, columns, variables, now: 0.0 })
-    }
-
-    /// Reads `time_column` and `columns` of a CSV file (errors name file and line).
-    pub fn from_csv(name: &str, path: &Path, time_column: &str, columns: &[&str]) -> Result<Self, ComponentError> {
-        let mut names = vec![time_column];
-        names.extend_from_slice(columns);
-        let mut data = slosh_structure::read_csv_columns(path, &names)
-            .map_err(|e| ComponentError::Failed { component: name.into(), message: e.to_string() })?;
-        let t = data.remove(0);
-        Self::new(name, t, columns.iter().map(|c| c.to_string()).zip(data).collect())
     }
 
     fn value(&self, k: usize, t: f64) -> f64 {

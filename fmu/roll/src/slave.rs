@@ -1,7 +1,7 @@
 //! The safe side of the exported FMU: one instance of the roll model behind the FMI
 //! 2.0 co-simulation state machine.
 //!
-//! The model inside is `slosh_coupler::components::StructureComponent<SphericRoll>`,
+//! The model inside is `slosh_structure::StructureComponent<SphericRoll>`,
 //! built exactly as `slosh run` builds a `spheric_roll` structure, so the FMU and the
 //! native program compute the same numbers.
 
@@ -9,7 +9,7 @@ use std::ffi::{c_int, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use slosh_coupler::components::StructureComponent;
+use slosh_structure::StructureComponent;
 use slosh_coupler::{Component, SavedState};
 use slosh_fmu::fmi2::{CallbackFunctions, Status, LOG_CATEGORIES};
 use slosh_fmu::roll::{self, Kind, Law};

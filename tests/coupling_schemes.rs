@@ -2,8 +2,8 @@
 //! `I_s phi'' + c phi' + k phi = Q` and a frozen liquid `Q = -I_a phi'' + Q_g(phi)`,
 //! whose coupled solution and stability limits are known in closed form.
 
-use slosh_coupler::components::{LiquidComponent, StructureComponent};
-use slosh_fluid::{RigidLiquid, RigidLiquidParams};
+use slosh_fluid::{LiquidComponent, RigidLiquid, RigidLiquidParams};
+use slosh_structure::StructureComponent;
 use slosh_coupler::stability::{assess, explicit_limit, explicit_serial_limit, relaxation_limit, ExplicitKind};
 use slosh_coupler::{
     AcceleratorConfig, Causality, CoSimulation, Component, ComponentError, CouplingError, Implicit, OnNonConvergence, Predictor,
@@ -364,8 +364,7 @@ fn warn_mode_goes_on_and_flags_the_step() {
 /// serial, linear predictor) at 1 ms, against an amplitude of 0.0154 rad.
 #[test]
 fn the_modal_liquid_coupled_matches_its_monolithic_solution() {
-    use slosh_coupler::components::LiquidComponent;
-    use slosh_fluid::LinearSloshingLiquid;
+    use slosh_fluid::{LinearSloshingLiquid, LiquidComponent};
     use slosh_fluid::linear_sloshing::{LinearSloshing, LinearSloshingParams, ModalDamping};
     let lp = LinearSloshingParams { modes: 8, damping: ModalDamping::Ratio { zeta: 0.02 }, ..Default::default() };
     let (i_s, k, w0) = (26.9, 286.45, 0.05);

@@ -4,7 +4,7 @@
 //! references 0, 1, 2 (first-order input derivatives accepted where the model follows
 //! them, so the kinematics ramp over a coupling step); output `Q_fluid` \[N m\] at 3 (the
 //! liquid's moment on the tank about O, full depth, counter-clockwise positive); then
-//! the model's own [`slosh_fluid::LiquidVariable`]s from 4 on, in the model's order.
+//! the model's own [`crate::LiquidVariable`]s from 4 on, in the model's order.
 //!
 //! `Q_fluid` is the moment at the communication point by default; with
 //! [`LiquidComponent::with_step_mean_moment`] it is the mean over the last coupling step
@@ -13,14 +13,14 @@
 //! moment that may carry impact spikes a few solver steps long.
 //!
 //! Saved states are the model's own serde state with the adapter's inputs, encoded by
-//! [`slosh_fluid::encode_state`]: one encoding for every liquid.
+//! [`crate::encode_state`]: one encoding for every liquid.
 
 use serde::{Deserialize, Serialize};
-use slosh_fluid::{decode_state, encode_state, FluidError, Liquid, RollKinematics, VariableKind};
+use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
-use super::roll_inputs::RollInputs;
-use crate::component::{Causality, Component, SavedState, ValueRef, Variable};
-use crate::error::ComponentError;
+use crate::error::FluidError;
+use crate::liquid::{decode_state, encode_state, Liquid, RollKinematics, VariableKind};
+use crate::roll_inputs::RollInputs;
 
 const VR_Q: ValueRef = 3;
 const FIRST_MODEL_VR: ValueRef = 4;
@@ -198,8 +198,8 @@ impl<L: Liquid> Component for LiquidComponent<L> {
 
 #[cfg(test)]
 mod tests {
-    use slosh_fluid::linear_sloshing::{LinearSloshing, LinearSloshingParams};
-    use slosh_fluid::{LinearSloshingLiquid, RigidLiquid, RigidLiquidParams};
+    use crate::linear_sloshing::{LinearSloshing, LinearSloshingParams};
+    use crate::{LinearSloshingLiquid, RigidLiquid, RigidLiquidParams};
 
     use super::*;
 

@@ -1,9 +1,9 @@
 //! The SPH component through the component interface: repeatable steps after
 //! restore_state, bit-exact serialisation, thread-count independence.
 
-use slosh_coupler::components::{LiquidComponent, PrescribedMotion, PrescribedRoll};
+use slosh_structure::{PrescribedMotion, PrescribedRoll};
 use slosh_coupler::{get_by_name, set_by_name, Component};
-use slosh_fluid::{Kinematics, SphConfig, SphLiquid};
+use slosh_fluid::{Kinematics, LiquidComponent, SphConfig, SphLiquid};
 
 fn component(threads: usize) -> LiquidComponent<SphLiquid<2>> {
     let cfg = SphConfig { dx: 0.092 / 8.0, ..Default::default() };
@@ -118,7 +118,7 @@ fn the_step_mean_moment_is_the_mean_of_the_moments_within_the_step() {
     // One component reports the mean over 20 ms steps; its twin reports the moment at
     // 1 ms communication points along (nearly) the same motion. The mean of each 20 ms
     // step must be the twin's average over the same interval.
-    let mut mean = component(2).with_step_mean_moment(true);
+    let mut mean = component(2).with_step_mean_moment(true).unwrap();
     let mut twin = component(2);
     mean.initialize(0.0).unwrap();
     twin.initialize(0.0).unwrap();

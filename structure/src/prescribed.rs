@@ -10,8 +10,7 @@
 //! and phi''. Between samples the three are interpolated linearly. This smooths the
 //! measurement noise that plain finite differences would amplify into phi''.
 
-use crate::component::{Causality, Component, SavedState, ValueRef, Variable};
-use crate::error::ComponentError;
+use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
 /// The prescribed law.
 #[derive(Clone, Debug)]
@@ -46,7 +45,7 @@ impl PrescribedMotion {
     /// A table law from raw samples `phi(t)` \[rad\], differentiated by local quadratic
     /// least squares over +-`half_window` seconds.
     pub fn from_samples(t: Vec<f64>, phi: &[f64], half_window: f64) -> Result<Self, String> {
-        let k = slosh_structure::local_quadratic_fit(&t, phi, half_window).map_err(|e| e.to_string())?;
+        let k = crate::local_quadratic_fit(&t, phi, half_window).map_err(|e| e.to_string())?;
         Ok(Self::Table { t, k })
     }
 

@@ -2,8 +2,7 @@
 //! value references 0, 1 and 2, held over a step or ramped by first-order input
 //! derivatives (FMI's `SetRealInputDerivatives`).
 
-use crate::component::{Causality, ValueRef, Variable};
-use crate::error::ComponentError;
+use slosh_coupler::{Causality, ComponentError, ValueRef, Variable};
 
 const NAMES: [&str; 3] = ["phi", "phi_dot", "phi_ddot"];
 

@@ -4,7 +4,8 @@
 
 use std::sync::Arc;
 
-use slosh_coupler::components::{SignalTable, StructureComponent};
+use slosh_coupler::components::SignalTable;
+use slosh_structure::StructureComponent;
 use slosh_coupler::{get_by_name, set_by_name, CoSimulation, Component, Scheme, System};
 use slosh_structure::{LinearInput, RollParams, Sinusoid, SphericRoll};
 

@@ -4,10 +4,9 @@
 //! local `work_fluid` (the work of `Q_fluid` on the roll, integrated by the structure
 //! with its own sub-steps) and `inertia`; one parameter per model parameter.
 
-use slosh_structure::{LinearInput, RollModel, RollState};
+use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
-use crate::component::{Causality, Component, SavedState, ValueRef, Variable};
-use crate::error::ComponentError;
+use crate::{LinearInput, RollModel, RollState};
 
 /// The output names of a structure component, in value-reference order after `Q_fluid`.
 pub const STRUCTURE_OUTPUTS: [&str; 5] = ["phi", "phi_dot", "phi_ddot", "xi", "xi_dot"];
