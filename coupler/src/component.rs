@@ -79,8 +79,9 @@ impl SavedState {
 /// A co-simulation component: a model that advances in time between communication
 /// points and exchanges real values with others.
 ///
-/// Life cycle: construct, set parameters, [`Component::initialize`] at the start time,
-/// then repeatedly set inputs, `do_step`, get outputs.
+/// Life cycle: construct, set parameters, [`Component::enter_initialization`] and
+/// [`Component::initialize`] at the start time, then repeatedly set inputs, `do_step`,
+/// get outputs.
 pub trait Component: Send {
     /// The instance's name (the slot it fills in the case, e.g. `"structure"`).
     fn instance_name(&self) -> &str;
@@ -97,6 +98,14 @@ pub trait Component: Send {
                 known: self.variables().iter().map(|v| v.name.clone()).collect::<Vec<_>>().join(", "),
             }
         })
+    }
+
+    /// The type of the variable `name` if the component has one by that name that is
+    /// not a real (for example `Int32` or `Float32` of an FMU), so that a connection to
+    /// it is refused for its type rather than as missing; `None` otherwise. Only real
+    /// variables ([`Component::variables`]) can be connected.
+    fn non_real_variable_type(&self, _name: &str) -> Option<String> {
+        None
     }
 
     /// Sets a real input (or a parameter, before initialisation).
@@ -120,7 +129,19 @@ pub trait Component: Send {
         })
     }
 
-    /// Ends set-up and initialisation at `start_time`: outputs are valid afterwards.
+    /// Starts initialisation at `start_time` (FMI's set-up of the experiment and
+    /// `EnterInitializationMode`): afterwards the component's outputs may be read and
+    /// its inputs set, before [`Component::initialize`] ends the initialisation. The
+    /// master calls it for every component before it reads any output, so that an FMU
+    /// is never read in its `Instantiated` state. A built-in component's outputs are
+    /// valid from construction: the default does nothing.
+    fn enter_initialization(&mut self, _start_time: f64) -> Result<(), ComponentError> {
+        Ok(())
+    }
+
+    /// Ends set-up and initialisation at `start_time` (FMI's `ExitInitializationMode`,
+    /// after [`Component::enter_initialization`] if that has not been called): outputs
+    /// are valid afterwards.
     fn initialize(&mut self, start_time: f64) -> Result<(), ComponentError>;
 
     /// Advances from `t` to `t + dt`.

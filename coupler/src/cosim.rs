@@ -28,9 +28,12 @@
 //!
 //! # Initialisation
 //!
-//! [`CoSimulation::initialize`] initialises the components in order and passes the
-//! initial outputs on once; it does not solve the algebraic loop between the
-//! structure's `phi''` and a moment that depends on it. A start with `phi'' = 0` (at
+//! [`CoSimulation::initialize`] follows the FMI protocol for any order of the
+//! components: all enter initialisation mode first, then, in order, each is fed its
+//! sources' outputs (their start outputs where a source is still initialising) and
+//! leaves initialisation; last, the initial outputs are passed on once more. It does
+//! not solve the algebraic loop between the structure's `phi''` and a moment that
+//! depends on it. A start with `phi'' = 0` (at
 //! rest in equilibrium, as in the benchmark) is consistent; otherwise the first step
 //! starts from an inconsistent moment, an `O(dt)` impulse that also excites the
 //! added-inertia mode (the stability tests use exactly that).
@@ -306,6 +309,14 @@ impl CoSimulation {
     /// to the connected inputs (in system order, so a chain settles in one pass).
     pub fn initialize(&mut self) -> Result<(), CouplingError> {
         let n = self.system.components().len();
+        // The FMI protocol, for any order of the components: every component enters
+        // initialisation (parameters and start values were set when it was built), so
+        // that its outputs may be read; then, in order, each gets its inputs from its
+        // sources (initialised ones, or ones in initialisation mode giving their start
+        // outputs) and ends its initialisation; last, all outputs are passed on again.
+        for i in 0..n {
+            self.system.component_mut(i).enter_initialization(self.t)?;
+        }
         for i in 0..n {
             self.feed(i)?;
             self.system.component_mut(i).initialize(self.t)?;

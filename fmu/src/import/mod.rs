@@ -307,6 +307,8 @@ pub struct FmuComponent {
     inner: Arc<Inner>,
     md: ModelDescription,
     variables: Vec<Variable>,
+    /// The start time of the initialisation, once entered.
+    entered: Option<f64>,
     initialized: bool,
 }
 
@@ -494,7 +496,7 @@ impl FmuComponent {
                 Variable::new(&v.name, v.value_ref, c, &v.unit, &v.description)
             })
             .collect();
-        Ok(Self { inner: Arc::new(inner), md, variables, initialized: false })
+        Ok(Self { inner: Arc::new(inner), md, variables, entered: None, initialized: false })
     }
 
     /// The FMU's model description.
@@ -721,7 +723,10 @@ impl Component for FmuComponent {
         self.inner.check("fmi2SetRealInputDerivatives", s).map_err(|e| self.err(e))
     }
 
-    fn initialize(&mut self, start_time: f64) -> Result<(), ComponentError> {
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), ComponentError> {
+        if self.entered.is_some() {
+            return Ok(());
+        }
         let i = &self.inner;
         let _g = i.lock.lock();
         // SAFETY: calls on the live instance in the order the standard asks.
@@ -729,11 +734,36 @@ impl Component for FmuComponent {
             match &i.api {
                 Api::V2(f) => i
                     .check("fmi2SetupExperiment", (f.setup_experiment)(i.instance, fmi2::FALSE, 0.0, start_time, fmi2::FALSE, 0.0))
-                    .and_then(|_| i.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(i.instance)))
-                    .and_then(|_| i.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(i.instance))),
-                Api::V3(f) => i
-                    .check("fmi3EnterInitializationMode", (f.enter_initialization_mode)(i.instance, false, 0.0, start_time, false, 0.0))
-                    .and_then(|_| i.check("fmi3ExitInitializationMode", (f.exit_initialization_mode)(i.instance))),
+                    .and_then(|_| i.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(i.instance))),
+                Api::V3(f) => {
+                    i.check("fmi3EnterInitializationMode", (f.enter_initialization_mode)(i.instance, false, 0.0, start_time, false, 0.0))
+                }
+            }
+        };
+        drop(_g);
+        r.map_err(|e| self.err(e))?;
+        self.entered = Some(start_time);
+        Ok(())
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), ComponentError> {
+        match self.entered {
+            None => self.enter_initialization(start_time)?,
+            Some(t) if t != start_time => {
+                return Err(self.err(FmuError::Variable {
+                    instance: self.inner.name.clone(),
+                    message: format!("initialisation entered at t = {t} s cannot end at t = {start_time} s"),
+                }))
+            }
+            Some(_) => {}
+        }
+        let i = &self.inner;
+        let _g = i.lock.lock();
+        // SAFETY: the instance is in initialisation mode.
+        let r = unsafe {
+            match &i.api {
+                Api::V2(f) => i.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(i.instance)),
+                Api::V3(f) => i.check("fmi3ExitInitializationMode", (f.exit_initialization_mode)(i.instance)),
             }
         };
         drop(_g);
