@@ -74,6 +74,19 @@ pub fn structure(case: &Case) -> Result<Box<dyn Component>> {
     })
 }
 
+/// Initialises the structure alone, if it is an FMU, at the case's start time with its
+/// start inputs, and frees it: what the FMU refuses from its parameters and files (a
+/// missing `mass_motion_file`, a bad value), the run would refuse at its start.
+pub fn initialize_fmu_alone(case: &Case) -> Result<()> {
+    if let StructureConfig::Fmu { .. } = &case.structure {
+        let mut s = structure(case)?;
+        s.enter_initialization(case.start_time)
+            .and_then(|_| s.initialize(case.start_time))
+            .context("structure: the FMU does not initialise with the case's parameters")?;
+    }
+    Ok(())
+}
+
 /// Builds a prescribed roll law.
 pub fn prescribed_motion(case: &Case, cfg: &PrescribedConfig) -> Result<PrescribedMotion> {
     Ok(match cfg {
@@ -143,19 +156,31 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
     })
 }
 
-/// Builds the whole system: fluid first (so that the staggered scheme feeds the
-/// structure the fluid's new moment), then the structure, then the connections.
-pub fn system(case: &Case) -> Result<System> {
-    system_in(case, None)
-}
-
-/// Builds the whole system, with the run's output folder for snapshots.
+/// Builds the whole system, with the run's output folder for snapshots: fluid first
+/// (so that the staggered scheme feeds the structure the fluid's new moment), then the
+/// structure, then the connections.
 pub fn system_in(case: &Case, out: Option<&std::path::Path>) -> Result<System> {
     let mut sys = System::new();
     if let Some(f) = fluid_in(case, out)? {
         sys.add(f)?;
     }
-    sys.add(structure(case)?)?;
+    let si = sys.add(structure(case)?)?;
+    // The run records the roll angle from `structure.phi`: without it every sample
+    // would be NaN, so a structure without a real output `phi` is refused here.
+    let s = &sys.components()[si];
+    if !s.variables().iter().any(|v| v.name == "phi" && matches!(v.causality, slosh_coupler::Causality::Output | slosh_coupler::Causality::Local)) {
+        let outputs: Vec<&str> =
+            s.variables().iter().filter(|v| v.causality == slosh_coupler::Causality::Output).map(|v| v.name.as_str()).collect();
+        let what = match s.non_real_variable_type("phi") {
+            Some(ty) => format!("its `phi` is of type {ty}, not a real"),
+            None if s.variables().iter().any(|v| v.name == "phi") => "its `phi` is not an output".to_string(),
+            None => "it has no variable `phi`".to_string(),
+        };
+        anyhow::bail!(
+            "structure: the run records the roll angle from the real output `structure.phi`, but {what} (its real outputs: {})",
+            if outputs.is_empty() { "none".to_string() } else { outputs.join(", ") }
+        );
+    }
     match &case.connections {
         Some(list) => {
             for (k, [from, to]) in list.iter().enumerate() {

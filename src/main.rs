@@ -339,8 +339,13 @@ fn real_main() -> Result<()> {
         }
         Command::Check { case, overrides } => {
             let c = case::Case::load_with(&case, &overrides)?;
-            // Building the components reads every table the case names.
-            build::system(&c)?;
+            // Building the co-simulation reads every table the case names, connects the
+            // variables by name, causality and type, and refuses a scheme a component
+            // cannot take (an implicit one for a component that cannot save its state).
+            build::cosimulation(&c)?;
+            // What an FMU refuses at initialisation from its parameters and files alone
+            // (a missing mass_motion_file, say), `check` refuses too.
+            build::initialize_fmu_alone(&c)?;
             println!("{}: ok ({} s, coupling step {} s)", case.display(), c.end_time - c.start_time, c.coupling.dt);
             Ok(())
         }

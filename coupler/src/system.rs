@@ -79,6 +79,11 @@ impl System {
         })?;
         let comp = &self.components[ci];
         let var = comp.variables().iter().find(|x| x.name == v).ok_or_else(|| {
+            if let Some(ty) = comp.non_real_variable_type(v) {
+                return format!(
+                    "variable `{v}` of component `{c}` is of type {ty}: only real (FMI 2.0 Real, FMI 3.0 Float64) variables can be connected"
+                );
+            }
             let names: Vec<_> = comp.variables().iter().map(|x| x.name.clone()).collect();
             format!("component `{c}` has no variable `{v}` (it has: {})", names.join(", "))
         })?;

@@ -677,6 +677,10 @@ impl Component for FmuComponent {
         &self.variables
     }
 
+    fn non_real_variable_type(&self, name: &str) -> Option<String> {
+        self.md.variable(name).filter(|v| v.var_type != VarType::Real).map(|v| v.type_name.clone())
+    }
+
     fn set_real(&mut self, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
         let i = &self.inner;
         let _g = i.lock.lock();

@@ -46,6 +46,8 @@ pub struct ScalarVariable {
     pub variability: String,
     /// Type.
     pub var_type: VarType,
+    /// The type's element name as written (`Real`, `Int32`, `Float32`, ...).
+    pub type_name: String,
     /// Unit of a real, if declared.
     pub unit: String,
     /// Start value as written.
@@ -199,6 +201,7 @@ impl ModelDescription {
                         causality: get(&a, "causality").unwrap_or("local").to_string(),
                         variability: get(&a, "variability").unwrap_or(if var_type == VarType::Real { "continuous" } else { "discrete" }).to_string(),
                         var_type,
+                        type_name: t.to_string(),
                         unit: get(&a, "unit").unwrap_or_default().to_string(),
                         start: get(&a, "start").map(str::to_string),
                         description: get(&a, "description").unwrap_or_default().to_string(),
@@ -225,6 +228,7 @@ impl ModelDescription {
                         causality: get(&a, "causality").unwrap_or("local").to_string(),
                         variability: get(&a, "variability").unwrap_or("continuous").to_string(),
                         var_type: VarType::Real,
+                        type_name: String::new(),
                         unit: String::new(),
                         start: None,
                         description: get(&a, "description").unwrap_or_default().to_string(),
@@ -243,6 +247,7 @@ impl ModelDescription {
                             "String" => VarType::String,
                             _ => v.var_type,
                         };
+                        v.type_name = t.to_string();
                         v.unit = get(&a, "unit").unwrap_or_default().to_string();
                         v.start = get(&a, "start").map(str::to_string);
                     }
