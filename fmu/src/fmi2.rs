@@ -68,6 +68,26 @@ impl Status {
         }
     }
 
+    /// The FMI 3.0 standard's name (`fmi3OK`, ...; FMI 3.0 has no pending status).
+    pub fn name_fmi3(self) -> &'static str {
+        match self {
+            Status::Ok => "fmi3OK",
+            Status::Warning => "fmi3Warning",
+            Status::Discard => "fmi3Discard",
+            Status::Error => "fmi3Error",
+            Status::Fatal | Status::Pending => "fmi3Fatal",
+        }
+    }
+
+    /// The name of the status in FMI `major` (2 or 3).
+    pub fn name_in(self, major: u32) -> &'static str {
+        if major == 3 {
+            self.name_fmi3()
+        } else {
+            self.name()
+        }
+    }
+
     /// The standard's name (`fmi2OK`, ...).
     pub fn name(self) -> &'static str {
         match self {

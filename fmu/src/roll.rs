@@ -326,7 +326,7 @@ pub fn model_description_fmi3(version: &str) -> String {
     let _ = writeln!(x, "  </TypeDefinitions>");
     let _ = writeln!(x, "  <LogCategories>");
     for (n, d) in LOG_CATEGORIES {
-        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(d));
+        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(&d.replace("fmi2", "fmi3")));
     }
     let _ = writeln!(x, "  </LogCategories>");
     let _ = writeln!(x, r#"  <DefaultExperiment startTime="0" stopTime="31.5" stepSize="0.001"/>"#);
@@ -381,8 +381,13 @@ pub fn model_description_fmi3(version: &str) -> String {
     x
 }
 
-/// The short documentation written to `documentation/index.html`.
+/// The short documentation written to `documentation/index.html` of the FMI 2.0 FMU.
 pub fn documentation_html(version: &str) -> String {
+    documentation_html_for(version, false)
+}
+
+/// The documentation of the FMI 2.0 (`fmi3` false) or the FMI 3.0 FMU.
+pub fn documentation_html_for(version: &str, fmi3: bool) -> String {
     let mut rows = String::new();
     for v in variables() {
         let (unit, start) = match &v.kind {
@@ -404,20 +409,24 @@ pub fn documentation_html(version: &str) -> String {
         r#"<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{MODEL_IDENTIFIER}</title></head><body>
 <h1>{MODEL_IDENTIFIER}: {name}</h1>
-<p>FMI 2.0 co-simulation FMU exported by slosh {version}. It runs the same roll model as
+<p>FMI {fmi} co-simulation FMU exported by slosh {version}. It runs the same roll model as
 <code>slosh run</code> with a <code>spheric_roll</code> structure:</p>
 <pre>[I0 + m xi^2] phi'' + 2 m xi xi' phi' - g S_G sin(phi) + m g xi cos(phi) = -K_df sign(phi') - B_phi phi' + Q_fluid</pre>
 <p>The dry friction is modelled with true stick and slip. The moving mass follows the
 measured SPHERIC record shipped in <code>resources/{TABLE_RESOURCE}</code> by default
-(<code>mass_motion</code> = 1), a sinusoid (2) or stays still (3). Between communication
-points the input is held, or varies linearly when its first derivative is set with
-<code>fmi2SetRealInputDerivatives</code>. The state can be saved, restored and
-serialised.</p>
+(<code>mass_motion</code> = 1), a sinusoid (2) or stays still (3). {inputs} The state can
+be saved, restored and serialised.</p>
 <table border="1"><tr><th>name</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>
 {rows}</table>
 </body></html>
 "#,
-        name = esc(MODEL_NAME)
+        name = esc(MODEL_NAME),
+        fmi = if fmi3 { "3.0" } else { "2.0" },
+        inputs = if fmi3 {
+            "Between communication points the input is held (FMI 3.0 has no input derivatives)."
+        } else {
+            "Between communication points the input is held, or varies linearly when its first derivative is set with <code>fmi2SetRealInputDerivatives</code>."
+        }
     )
 }
 

@@ -33,6 +33,31 @@ impl SlaveError {
 
 type R<T> = Result<T, SlaveError>;
 
+/// `message`, written by the slave shared with FMI 2.0, in FMI 3.0's words: the
+/// functions and statuses the FMI 3.0 importer called or got (`fmi2SetReal` is
+/// `fmi3SetFloat64`, `fmi2Error` is `fmi3Error`, ...).
+pub fn fmi3_names(message: &str) -> String {
+    const NAMES: [(&str, &str); 12] = [
+        ("fmi2SetRealInputDerivatives", "input derivatives (which FMI 3.0 does not have)"),
+        ("fmi2GetReal", "fmi3GetFloat64"),
+        ("fmi2SetReal", "fmi3SetFloat64"),
+        ("fmi2GetInteger", "fmi3GetInt64"),
+        ("fmi2SetInteger", "fmi3SetInt64"),
+        ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+        ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+        ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+        ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
+        ("FMUstate", "FMUState"),
+        ("fmi2True", "true"),
+        ("fmi2False", "false"),
+    ];
+    let mut m = message.to_string();
+    for (a, b) in NAMES {
+        m = m.replace(a, b);
+    }
+    m.replace("fmi2", "fmi3")
+}
+
 /// The log categories, indexed as in [`LOG_CATEGORIES`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Category {
@@ -127,7 +152,7 @@ impl Logger {
                 }
             }
             Sink::Fmi3(env, f) => {
-                let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+                let msg = CString::new(fmi3_names(message).replace('\0', " ")).unwrap_or_default();
                 // SAFETY: the importer promised a valid callback for the instance's life.
                 unsafe { f(env, status as c_int, cat.as_ptr(), msg.as_ptr()) };
             }

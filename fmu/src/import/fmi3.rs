@@ -107,6 +107,6 @@ pub(super) unsafe extern "C" fn log_message(env: *mut c_void, status: c_int, cat
         // as long as the instance; the strings are the FMU's NUL-terminated ones.
         let sink = unsafe { &*(env as *const super::LogSink) };
         let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
-        sink.push(format!("[{}] [{}] {}", Status::from_c(status).name(), text(category), text(message)));
+        sink.push(format!("[{}] [{}] {}", Status::from_c(status).name_fmi3(), text(category), text(message)));
     });
 }

@@ -259,7 +259,10 @@ impl Inner {
     fn check(&self, function: &'static str, status: c_int) -> Result<(), FmuError> {
         match Status::from_c(status) {
             Status::Ok | Status::Warning => Ok(()),
-            s => Err(FmuError::Call { instance: self.name.clone(), function, status: s.name(), messages: self.messages() }),
+            s => {
+                let major = if matches!(self.api, Api::V3(_)) { 3 } else { 2 };
+                Err(FmuError::Call { instance: self.name.clone(), function, status: s.name_in(major), messages: self.messages() })
+            }
         }
     }
 }
@@ -651,6 +654,30 @@ impl FmuComponent {
     }
 }
 
+/// Why an FMI 2.0 `fmi2DoStep` returned `fmi2Discard`: the standard's answer is
+/// `fmi2GetBooleanStatus(fmi2Terminated)` (the FMU wants the simulation to end) and
+/// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`; both are asked, and the FMU's messages
+/// are added.
+fn discard_reason(f: &Functions, i: &Inner, t: f64) -> String {
+    const LAST_SUCCESSFUL_TIME: c_int = 2;
+    const TERMINATED: c_int = 3;
+    let (mut terminated, mut last): (c_int, f64) = (0, f64::NAN);
+    // SAFETY: status inquiries of the live instance into locals.
+    let (st, sl) = unsafe {
+        ((f.get_boolean_status)(i.instance, TERMINATED, &mut terminated), (f.get_real_status)(i.instance, LAST_SUCCESSFUL_TIME, &mut last))
+    };
+    let ok = |s: c_int| matches!(Status::from_c(s), Status::Ok | Status::Warning);
+    let why = match (ok(st), terminated != 0) {
+        (true, true) => "the FMU asks to end the simulation (fmi2GetBooleanStatus(fmi2Terminated) = fmi2True)".to_string(),
+        (true, false) => "the FMU did not carry out the step (fmi2Terminated = fmi2False: it may accept a shorter step, which this master does not try)".to_string(),
+        (false, _) => format!("the FMU did not carry out the step and gives no reason (fmi2GetBooleanStatus(fmi2Terminated) returned {})", Status::from_c(st).name()),
+    };
+    let when = if ok(sl) && last.is_finite() { format!("; its last successful time is t = {last} s") } else { String::new() };
+    let messages = i.messages();
+    let said = if messages.is_empty() { String::new() } else { format!("; the FMU said: {}", messages.join(" | ")) };
+    format!("fmi2DoStep returned fmi2Discard at t = {t} s: {why}{when}{said}")
+}
+
 unsafe extern "C" fn calloc_cb(n: usize, size: usize) -> *mut c_void {
     // SAFETY: plain C allocation, as FMI's allocateMemory asks (zeroed).
     unsafe { libc_calloc(n, size) }
@@ -784,6 +811,9 @@ impl Component for FmuComponent {
             Api::V2(f) => {
                 // SAFETY: a step of the live instance.
                 let s = unsafe { (f.do_step)(i.instance, t, dt, fmi2::TRUE) };
+                if Status::from_c(s) == Status::Discard {
+                    return Err(failed(discard_reason(f, i, t)));
+                }
                 i.check("fmi2DoStep", s).map_err(|e| failed(e.to_string()))
             }
             Api::V3(f) => {
