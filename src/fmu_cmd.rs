@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Subcommand;
 use slosh_coupler::components::StructureComponent;
 use slosh_coupler::Component;
@@ -69,8 +69,10 @@ pub fn run(cmd: FmuCommand) -> Result<()> {
             };
             let table = table.unwrap_or_else(default_record);
             for v in [FmiVersion::V2, FmiVersion::V3] {
+                // The error names the file at fault (the library, the table or the output
+                // folder) and the OS's reason once.
                 let path = slosh_fmu::export::write_roll_fmu_version(&lib, &table, &out, v)
-                    .with_context(|| format!("exporting the roll FMU from `{}`", lib.display()))?;
+                    .map_err(|e| anyhow::anyhow!("fmu export: {e}"))?;
                 println!("{}", path.display());
             }
             Ok(())

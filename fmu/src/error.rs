@@ -74,10 +74,12 @@ pub enum FmuError {
         message: String,
     },
     /// A required FMI function is not exported by the library.
-    #[error("{path}: the FMU's library does not export `{symbol}`")]
+    #[error("{path}: {} does not export `{symbol}`, which FMI requires", member.as_ref().map(|m| format!("the FMU's library `{m}`")).unwrap_or_else(|| "the library".into()))]
     MissingSymbol {
-        /// The library.
+        /// The `.fmu` (or the library file itself, when it is not inside one).
         path: PathBuf,
+        /// The library's member inside the `.fmu` (`binaries/linux64/<id>.so`), if any.
+        member: Option<String>,
         /// The function's name.
         symbol: String,
     },

@@ -61,6 +61,28 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FmuError + '_ {
     move |source| FmuError::Io { path: path.to_path_buf(), source }
 }
 
+/// The bytes of the library `lib` without its debug information: a copy stripped with
+/// `strip --strip-debug` (binutils; the dynamic symbols, which FMI needs, stay). Without
+/// a working `strip` program the library goes in unstripped, as built.
+pub fn stripped_library(lib: &Path) -> Result<Vec<u8>, FmuError> {
+    let dir = tempfile::Builder::new().prefix("slosh-strip-").tempdir().map_err(io(lib))?;
+    let copy = dir.path().join(LIBRARY_FILE);
+    let ok = std::process::Command::new("strip")
+        .arg("--strip-debug")
+        .arg(lib)
+        .arg("-o")
+        .arg(&copy)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        std::fs::read(&copy).map_err(io(&copy))
+    } else {
+        std::fs::read(lib).map_err(io(lib))
+    }
+}
+
 /// The FMI version of an exported FMU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FmiVersion {
@@ -77,8 +99,16 @@ pub fn write_roll_fmu(lib: &Path, table: &Path, out_dir: &Path) -> Result<PathBu
 }
 
 /// Writes the roll FMU for FMI 2.0 or 3.0 (the same library serves both).
+///
+/// The library must export the FMI 2.0 and 3.0 functions (else
+/// [`FmuError::MissingSymbol`] naming it, before anything is written); its debug
+/// information is stripped for the FMU (see [`stripped_library`]).
 pub fn write_roll_fmu_version(lib: &Path, table: &Path, out_dir: &Path, fmi: FmiVersion) -> Result<PathBuf, FmuError> {
-    let binary = std::fs::read(lib).map_err(io(lib))?;
+    if !lib.is_file() {
+        return Err(FmuError::Io { path: lib.to_path_buf(), source: std::io::Error::new(std::io::ErrorKind::NotFound, "the FMU library does not exist") });
+    }
+    crate::import::check_library(lib)?;
+    let binary = stripped_library(lib)?;
     let record = std::fs::read(table).map_err(io(table))?;
     std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
     let version = env!("CARGO_PKG_VERSION");
@@ -91,7 +121,7 @@ pub fn write_roll_fmu_version(lib: &Path, table: &Path, out_dir: &Path, fmi: Fmi
         ("modelDescription.xml".into(), md.into_bytes(), 0o644),
         (format!("binaries/{platform}/{}.so", roll::MODEL_IDENTIFIER), binary, 0o755),
         (format!("resources/{}", roll::TABLE_RESOURCE), record, 0o644),
-        ("documentation/index.html".into(), roll::documentation_html(version).into_bytes(), 0o644),
+        ("documentation/index.html".into(), roll::documentation_html_for(version, fmi == FmiVersion::V3).into_bytes(), 0o644),
     ];
     let pack = |m: String| FmuError::Package { path: path.clone(), message: m };
     let file = std::fs::File::create(&path).map_err(io(&path))?;

@@ -8,7 +8,6 @@
 //! end of the simulation, or returned early.
 
 use std::ffi::{c_char, c_int, c_void, CStr};
-use std::path::Path;
 
 use crate::error::FmuError;
 use crate::fmi2::Status;
@@ -64,7 +63,7 @@ pub(super) struct Functions {
 
 impl Functions {
     /// Binds every function above; a missing one is an error naming it.
-    pub fn bind(lib: &libloading::Library, path: &Path) -> Result<Self, FmuError> {
+    pub(super) fn bind(lib: &libloading::Library, path: &super::Origin) -> Result<Self, FmuError> {
         // Every field has the type the FMI 3.0 standard gives its function.
         macro_rules! sym {
             ($name:literal) => {

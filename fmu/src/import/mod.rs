@@ -28,7 +28,7 @@
 //! configured Python (the option, else `$SLOSH_PYTHON`, else `python3`) names its
 //! `libpython` and its site-packages, which are put on `PYTHONPATH`.
 
-/// Binds the exported function `$name` of `$lib` (loaded from `$path`) as the function
+/// Binds the exported function `$name` of `$lib` (loaded from the [`Origin`] `$path`) as the function
 /// pointer type the binding's field has; a missing symbol is
 /// [`FmuError::MissingSymbol`] naming it. Use only where that field's type is the one
 /// the FMI standard gives the function.
@@ -36,7 +36,11 @@ macro_rules! fmi_symbol {
     ($lib:expr, $path:expr, $name:literal) => {{
         // SAFETY: the caller's field has the type the FMI standard gives the symbol.
         let s = unsafe { $lib.get(concat!($name, "\0").as_bytes()) }
-            .map_err(|_| FmuError::MissingSymbol { path: $path.to_path_buf(), symbol: $name.into() })?;
+            .map_err(|_| FmuError::MissingSymbol {
+                path: $path.path.to_path_buf(),
+                member: $path.member.map(str::to_string),
+                symbol: $name.into(),
+            })?;
         *s
     }};
 }
@@ -54,6 +58,30 @@ use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, 
 
 use crate::error::FmuError;
 use crate::fmi2::{self, CallbackFunctions, FmuState, Status};
+
+/// Where a library came from, for messages: the `.fmu` and the member inside it (the
+/// unpacked copy is a temporary file, gone by the time anyone reads the message), or a
+/// library file of its own.
+pub(crate) struct Origin<'a> {
+    /// The `.fmu`, or the library file.
+    pub path: &'a Path,
+    /// The library's member inside the `.fmu`.
+    pub member: Option<&'a str>,
+}
+
+/// Checks that the shared library `lib` exports every function of the FMI 2.0 and the
+/// FMI 3.0 co-simulation interfaces that the importer binds (what `slosh fmu export`
+/// packs must import). Loading it runs its initialisers.
+pub fn check_library(lib: &Path) -> Result<(), FmuError> {
+    // SAFETY: loading the library runs its initialisers; it is the FMU's own library.
+    let l = unsafe { libloading::os::unix::Library::open(Some(lib), libloading::os::unix::RTLD_NOW) }
+        .map_err(|e| FmuError::Load { path: lib.to_path_buf(), message: e.to_string() })?;
+    let l: libloading::Library = l.into();
+    let origin = Origin { path: lib, member: None };
+    Functions::bind(&l, &origin)?;
+    fmi3::Functions::bind(&l, &origin)?;
+    Ok(())
+}
 
 /// How to import an FMU.
 #[derive(Clone, Debug, Default)]
@@ -135,7 +163,7 @@ struct Functions {
 }
 
 impl Functions {
-    fn bind(lib: &libloading::Library, path: &Path) -> Result<Self, FmuError> {
+    fn bind(lib: &libloading::Library, path: &Origin) -> Result<Self, FmuError> {
         // Every field has the type the FMI 2.0 standard gives its function.
         macro_rules! sym {
             ($name:literal) => {
@@ -402,6 +430,8 @@ impl FmuComponent {
         };
         let bin_dir = dir.path().join("binaries").join(platform);
         let lib_path = bin_dir.join(format!("{id}.so"));
+        let member = format!("binaries/{platform}/{id}.so");
+        let origin = Origin { path, member: Some(&member) };
         if !lib_path.is_file() {
             let mut found: Vec<String> = Vec::new();
             for i in 0..zip.len() {
@@ -423,13 +453,13 @@ impl FmuComponent {
         }
         // SAFETY: loading an FMU runs its initialisers; that is what importing an FMU means.
         let lib = unsafe { libloading::os::unix::Library::open(Some(&lib_path), libloading::os::unix::RTLD_NOW) }
-            .map_err(|e| FmuError::Load { path: lib_path.clone(), message: e.to_string() })?;
+            .map_err(|e| FmuError::Load { path: path.to_path_buf(), message: format!("`{member}`: {e}") })?;
         let lib: libloading::Library = lib.into();
         let sink = Box::<LogSink>::default();
         let cname = CString::new(name).map_err(|_| FmuError::Variable { instance: name.into(), message: "instance name contains NUL".into() })?;
         let token = CString::new(md.guid.clone()).unwrap_or_default();
         let (api, instance, callbacks, function) = if v3 {
-            let fns = fmi3::Functions::bind(&lib, &lib_path)?;
+            let fns = fmi3::Functions::bind(&lib, &origin)?;
             // FMI 3.0 gives the resources as a folder path with a trailing separator.
             let res = CString::new(format!("{}/", dir.path().join("resources").display())).unwrap_or_default();
             // SAFETY: all strings are NUL-terminated and outlive the call; the sink
@@ -452,7 +482,7 @@ impl FmuComponent {
             };
             (Api::V3(Box::new(fns)), instance, None, "fmi3InstantiateCoSimulation")
         } else {
-            let fns = Functions::bind(&lib, &lib_path)?;
+            let fns = Functions::bind(&lib, &origin)?;
             // SAFETY: see the module documentation: the fixed arguments of the variadic
             // call reach a function with the five fixed parameters unchanged on this ABI.
             let logger: fmi2::CallbackLogger =
