@@ -48,7 +48,8 @@ def simulate(args):
         else:
             raise SystemExit(f"unknown argument {args[i]}")
     md = read_model_description(path)
-    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    # Numbers only (a Reference FMU such as Feedthrough has String and Binary outputs too).
+    outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type not in ("String", "Binary", "Clock")]
     signal = None
     if inp is not None and mode == "ramp":
         return simulate_ramp(path, md, out, stop, step, start, inp, outputs)
