@@ -34,6 +34,12 @@ class LinearRollPy(Fmi2Slave):
     def _acc(self):
         return (self.moment + self.Q_fluid - self.damping * self.phi_dot - self.stiffness * self.phi) / self.inertia
 
+    def enter_initialization_mode(self):
+        # The outputs are calculated in initialisation mode already (the master reads
+        # them there to initialise the liquid); they are recalculated at its exit with
+        # the inputs set since.
+        self.exit_initialization_mode()
+
     def exit_initialization_mode(self):
         self.phi = self.phi_start
         self.phi_dot = 0.0
