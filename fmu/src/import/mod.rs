@@ -28,7 +28,7 @@
 //! configured Python (the option, else `$SLOSH_PYTHON`, else `python3`) names its
 //! `libpython` and its site-packages, which are put on `PYTHONPATH`.
 
-/// Binds the exported function `$name` of `$lib` (loaded from `$path`) as the function
+/// Binds the exported function `$name` of `$lib` (loaded from the [`Origin`] `$path`) as the function
 /// pointer type the binding's field has; a missing symbol is
 /// [`FmuError::MissingSymbol`] naming it. Use only where that field's type is the one
 /// the FMI standard gives the function.
@@ -36,7 +36,11 @@ macro_rules! fmi_symbol {
     ($lib:expr, $path:expr, $name:literal) => {{
         // SAFETY: the caller's field has the type the FMI standard gives the symbol.
         let s = unsafe { $lib.get(concat!($name, "\0").as_bytes()) }
-            .map_err(|_| FmuError::MissingSymbol { path: $path.to_path_buf(), symbol: $name.into() })?;
+            .map_err(|_| FmuError::MissingSymbol {
+                path: $path.path.to_path_buf(),
+                member: $path.member.map(str::to_string),
+                symbol: $name.into(),
+            })?;
         *s
     }};
 }
@@ -54,6 +58,30 @@ use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, 
 
 use crate::error::FmuError;
 use crate::fmi2::{self, CallbackFunctions, FmuState, Status};
+
+/// Where a library came from, for messages: the `.fmu` and the member inside it (the
+/// unpacked copy is a temporary file, gone by the time anyone reads the message), or a
+/// library file of its own.
+pub(crate) struct Origin<'a> {
+    /// The `.fmu`, or the library file.
+    pub path: &'a Path,
+    /// The library's member inside the `.fmu`.
+    pub member: Option<&'a str>,
+}
+
+/// Checks that the shared library `lib` exports every function of the FMI 2.0 and the
+/// FMI 3.0 co-simulation interfaces that the importer binds (what `slosh fmu export`
+/// packs must import). Loading it runs its initialisers.
+pub fn check_library(lib: &Path) -> Result<(), FmuError> {
+    // SAFETY: loading the library runs its initialisers; it is the FMU's own library.
+    let l = unsafe { libloading::os::unix::Library::open(Some(lib), libloading::os::unix::RTLD_NOW) }
+        .map_err(|e| FmuError::Load { path: lib.to_path_buf(), message: e.to_string() })?;
+    let l: libloading::Library = l.into();
+    let origin = Origin { path: lib, member: None };
+    Functions::bind(&l, &origin)?;
+    fmi3::Functions::bind(&l, &origin)?;
+    Ok(())
+}
 
 /// How to import an FMU.
 #[derive(Clone, Debug, Default)]
@@ -135,7 +163,7 @@ struct Functions {
 }
 
 impl Functions {
-    fn bind(lib: &libloading::Library, path: &Path) -> Result<Self, FmuError> {
+    fn bind(lib: &libloading::Library, path: &Origin) -> Result<Self, FmuError> {
         // Every field has the type the FMI 2.0 standard gives its function.
         macro_rules! sym {
             ($name:literal) => {
@@ -259,7 +287,10 @@ impl Inner {
     fn check(&self, function: &'static str, status: c_int) -> Result<(), FmuError> {
         match Status::from_c(status) {
             Status::Ok | Status::Warning => Ok(()),
-            s => Err(FmuError::Call { instance: self.name.clone(), function, status: s.name(), messages: self.messages() }),
+            s => {
+                let major = if matches!(self.api, Api::V3(_)) { 3 } else { 2 };
+                Err(FmuError::Call { instance: self.name.clone(), function, status: s.name_in(major), messages: self.messages() })
+            }
         }
     }
 }
@@ -307,6 +338,8 @@ pub struct FmuComponent {
     inner: Arc<Inner>,
     md: ModelDescription,
     variables: Vec<Variable>,
+    /// The start time of the initialisation, once entered.
+    entered: Option<f64>,
     initialized: bool,
 }
 
@@ -397,6 +430,8 @@ impl FmuComponent {
         };
         let bin_dir = dir.path().join("binaries").join(platform);
         let lib_path = bin_dir.join(format!("{id}.so"));
+        let member = format!("binaries/{platform}/{id}.so");
+        let origin = Origin { path, member: Some(&member) };
         if !lib_path.is_file() {
             let mut found: Vec<String> = Vec::new();
             for i in 0..zip.len() {
@@ -418,13 +453,13 @@ impl FmuComponent {
         }
         // SAFETY: loading an FMU runs its initialisers; that is what importing an FMU means.
         let lib = unsafe { libloading::os::unix::Library::open(Some(&lib_path), libloading::os::unix::RTLD_NOW) }
-            .map_err(|e| FmuError::Load { path: lib_path.clone(), message: e.to_string() })?;
+            .map_err(|e| FmuError::Load { path: path.to_path_buf(), message: format!("`{member}`: {e}") })?;
         let lib: libloading::Library = lib.into();
         let sink = Box::<LogSink>::default();
         let cname = CString::new(name).map_err(|_| FmuError::Variable { instance: name.into(), message: "instance name contains NUL".into() })?;
         let token = CString::new(md.guid.clone()).unwrap_or_default();
         let (api, instance, callbacks, function) = if v3 {
-            let fns = fmi3::Functions::bind(&lib, &lib_path)?;
+            let fns = fmi3::Functions::bind(&lib, &origin)?;
             // FMI 3.0 gives the resources as a folder path with a trailing separator.
             let res = CString::new(format!("{}/", dir.path().join("resources").display())).unwrap_or_default();
             // SAFETY: all strings are NUL-terminated and outlive the call; the sink
@@ -447,7 +482,7 @@ impl FmuComponent {
             };
             (Api::V3(Box::new(fns)), instance, None, "fmi3InstantiateCoSimulation")
         } else {
-            let fns = Functions::bind(&lib, &lib_path)?;
+            let fns = Functions::bind(&lib, &origin)?;
             // SAFETY: see the module documentation: the fixed arguments of the variadic
             // call reach a function with the five fixed parameters unchanged on this ABI.
             let logger: fmi2::CallbackLogger =
@@ -494,7 +529,7 @@ impl FmuComponent {
                 Variable::new(&v.name, v.value_ref, c, &v.unit, &v.description)
             })
             .collect();
-        Ok(Self { inner: Arc::new(inner), md, variables, initialized: false })
+        Ok(Self { inner: Arc::new(inner), md, variables, entered: None, initialized: false })
     }
 
     /// The FMU's model description.
@@ -649,6 +684,30 @@ impl FmuComponent {
     }
 }
 
+/// Why an FMI 2.0 `fmi2DoStep` returned `fmi2Discard`: the standard's answer is
+/// `fmi2GetBooleanStatus(fmi2Terminated)` (the FMU wants the simulation to end) and
+/// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`; both are asked, and the FMU's messages
+/// are added.
+fn discard_reason(f: &Functions, i: &Inner, t: f64) -> String {
+    const LAST_SUCCESSFUL_TIME: c_int = 2;
+    const TERMINATED: c_int = 3;
+    let (mut terminated, mut last): (c_int, f64) = (0, f64::NAN);
+    // SAFETY: status inquiries of the live instance into locals.
+    let (st, sl) = unsafe {
+        ((f.get_boolean_status)(i.instance, TERMINATED, &mut terminated), (f.get_real_status)(i.instance, LAST_SUCCESSFUL_TIME, &mut last))
+    };
+    let ok = |s: c_int| matches!(Status::from_c(s), Status::Ok | Status::Warning);
+    let why = match (ok(st), terminated != 0) {
+        (true, true) => "the FMU asks to end the simulation (fmi2GetBooleanStatus(fmi2Terminated) = fmi2True)".to_string(),
+        (true, false) => "the FMU did not carry out the step (fmi2Terminated = fmi2False: it may accept a shorter step, which this master does not try)".to_string(),
+        (false, _) => format!("the FMU did not carry out the step and gives no reason (fmi2GetBooleanStatus(fmi2Terminated) returned {})", Status::from_c(st).name()),
+    };
+    let when = if ok(sl) && last.is_finite() { format!("; its last successful time is t = {last} s") } else { String::new() };
+    let messages = i.messages();
+    let said = if messages.is_empty() { String::new() } else { format!("; the FMU said: {}", messages.join(" | ")) };
+    format!("fmi2DoStep returned fmi2Discard at t = {t} s: {why}{when}{said}")
+}
+
 unsafe extern "C" fn calloc_cb(n: usize, size: usize) -> *mut c_void {
     // SAFETY: plain C allocation, as FMI's allocateMemory asks (zeroed).
     unsafe { libc_calloc(n, size) }
@@ -673,6 +732,10 @@ impl Component for FmuComponent {
 
     fn variables(&self) -> &[Variable] {
         &self.variables
+    }
+
+    fn non_real_variable_type(&self, name: &str) -> Option<String> {
+        self.md.variable(name).filter(|v| v.var_type != VarType::Real).map(|v| v.type_name.clone())
     }
 
     fn set_real(&mut self, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
@@ -721,7 +784,10 @@ impl Component for FmuComponent {
         self.inner.check("fmi2SetRealInputDerivatives", s).map_err(|e| self.err(e))
     }
 
-    fn initialize(&mut self, start_time: f64) -> Result<(), ComponentError> {
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), ComponentError> {
+        if self.entered.is_some() {
+            return Ok(());
+        }
         let i = &self.inner;
         let _g = i.lock.lock();
         // SAFETY: calls on the live instance in the order the standard asks.
@@ -729,11 +795,36 @@ impl Component for FmuComponent {
             match &i.api {
                 Api::V2(f) => i
                     .check("fmi2SetupExperiment", (f.setup_experiment)(i.instance, fmi2::FALSE, 0.0, start_time, fmi2::FALSE, 0.0))
-                    .and_then(|_| i.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(i.instance)))
-                    .and_then(|_| i.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(i.instance))),
-                Api::V3(f) => i
-                    .check("fmi3EnterInitializationMode", (f.enter_initialization_mode)(i.instance, false, 0.0, start_time, false, 0.0))
-                    .and_then(|_| i.check("fmi3ExitInitializationMode", (f.exit_initialization_mode)(i.instance))),
+                    .and_then(|_| i.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(i.instance))),
+                Api::V3(f) => {
+                    i.check("fmi3EnterInitializationMode", (f.enter_initialization_mode)(i.instance, false, 0.0, start_time, false, 0.0))
+                }
+            }
+        };
+        drop(_g);
+        r.map_err(|e| self.err(e))?;
+        self.entered = Some(start_time);
+        Ok(())
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), ComponentError> {
+        match self.entered {
+            None => self.enter_initialization(start_time)?,
+            Some(t) if t != start_time => {
+                return Err(self.err(FmuError::Variable {
+                    instance: self.inner.name.clone(),
+                    message: format!("initialisation entered at t = {t} s cannot end at t = {start_time} s"),
+                }))
+            }
+            Some(_) => {}
+        }
+        let i = &self.inner;
+        let _g = i.lock.lock();
+        // SAFETY: the instance is in initialisation mode.
+        let r = unsafe {
+            match &i.api {
+                Api::V2(f) => i.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(i.instance)),
+                Api::V3(f) => i.check("fmi3ExitInitializationMode", (f.exit_initialization_mode)(i.instance)),
             }
         };
         drop(_g);
@@ -750,6 +841,9 @@ impl Component for FmuComponent {
             Api::V2(f) => {
                 // SAFETY: a step of the live instance.
                 let s = unsafe { (f.do_step)(i.instance, t, dt, fmi2::TRUE) };
+                if Status::from_c(s) == Status::Discard {
+                    return Err(failed(discard_reason(f, i, t)));
+                }
                 i.check("fmi2DoStep", s).map_err(|e| failed(e.to_string()))
             }
             Api::V3(f) => {
