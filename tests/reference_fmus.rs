@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use fmu_common::*;
 use serde_json::json;
-use slosh_coupler::components::{RigidLiquid, RigidLiquidParams};
+use slosh_fluid::{LiquidComponent, RigidLiquid, RigidLiquidParams};
 use slosh_coupler::{Causality, CoSimulation, Component, Scheme, System};
 use slosh_fmu::{FmuComponent, ImportOptions};
 
@@ -116,7 +116,7 @@ fn feedthrough_beside_a_liquid_initialises_in_order() {
         let mut sys = System::new();
         // Off-centre, so that the moment is not zero at rest and goes round the loop.
         let p = RigidLiquidParams { added_inertia: 1.0, mass: 5.0, com_x: 0.001, com_y: -0.2, g: 9.81 };
-        sys.add(Box::new(RigidLiquid::new("fluid", p).unwrap())).unwrap();
+        sys.add(Box::new(LiquidComponent::new("fluid", RigidLiquid::new(p).unwrap()))).unwrap();
         sys.add(Box::new(FmuComponent::new("structure", &fmu, &ImportOptions::default()).unwrap())).unwrap();
         sys.connect("fluid.Q_fluid", "structure.Float64_continuous_input").unwrap();
         sys.connect("structure.Float64_continuous_output", "fluid.phi").unwrap();
@@ -174,7 +174,7 @@ fn stair_stops_with_a_reason_and_types_are_named() {
         }
         let mut sys = System::new();
         let p = RigidLiquidParams { added_inertia: 1.0, mass: 5.0, com_x: 0.0, com_y: -0.2, g: 9.81 };
-        sys.add(Box::new(RigidLiquid::new("fluid", p).unwrap())).unwrap();
+        sys.add(Box::new(LiquidComponent::new("fluid", RigidLiquid::new(p).unwrap()))).unwrap();
         sys.add(Box::new(FmuComponent::new("structure", &reference(v, "Stair"), &ImportOptions::default()).unwrap())).unwrap();
         let e = sys.connect("structure.counter", "fluid.phi").unwrap_err().to_string();
         println!("Stair {v} counter: {e}");
@@ -184,7 +184,7 @@ fn stair_stops_with_a_reason_and_types_are_named() {
     let mut sys = System::new();
     sys.add(Box::new(FmuComponent::new("structure", &reference("3.0", "Feedthrough"), &ImportOptions::default()).unwrap())).unwrap();
     let p = RigidLiquidParams { added_inertia: 1.0, mass: 5.0, com_x: 0.0, com_y: -0.2, g: 9.81 };
-    sys.add(Box::new(RigidLiquid::new("fluid", p).unwrap())).unwrap();
+    sys.add(Box::new(LiquidComponent::new("fluid", RigidLiquid::new(p).unwrap()))).unwrap();
     let e = sys.connect("structure.Float32_continuous_output", "fluid.phi").unwrap_err().to_string();
     println!("Feedthrough 3.0 Float32: {e}");
     assert!(e.contains("of type Float32"), "{e}");
