@@ -4,16 +4,10 @@
 
 mod common;
 
+use common::{command, root};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn slosh() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_slosh"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn run(cmd: &mut Command) -> (bool, String) {
     let out = cmd.output().expect("slosh runs");
@@ -42,10 +36,10 @@ fn a_coupled_runs_budget_closes_and_the_measured_water_roll_is_read_back() {
     let tmp = tempfile::tempdir().unwrap();
     let case = root().join("cases/spheric9_water_linear.json");
     let run_dir = tmp.path().join("linear");
-    let (ok, text) = run(slosh().arg("run").arg(&case).arg("--out").arg(&run_dir).arg("--quiet"));
+    let (ok, text) = run(command().arg("run").arg(&case).arg("--out").arg(&run_dir).arg("--quiet"));
     assert!(ok, "{text}");
     let out = tmp.path().join("analysis");
-    let (ok, text) = run(slosh().arg("analyse").arg(&case).arg("--run").arg(&run_dir).arg("--out").arg(&out));
+    let (ok, text) = run(command().arg("analyse").arg(&case).arg("--run").arg(&run_dir).arg("--out").arg(&out));
     assert!(ok, "{text}");
     println!("{text}");
     for f in ["analysis.csv", "analysis.json", "analysis.png"] {
@@ -84,7 +78,7 @@ fn the_roll_model_needs_almost_no_moment_to_follow_the_measured_empty_tank() {
     // (k_eq about 15 N m/rad and c_eq 5-10 N m s/rad in the same analysis).
     let tmp = tempfile::tempdir().unwrap();
     let case = root().join("cases/spheric9_empty.json");
-    let (ok, text) = run(slosh().arg("analyse").arg(&case).arg("--out").arg(tmp.path()).arg("--window").arg("5"));
+    let (ok, text) = run(command().arg("analyse").arg(&case).arg("--out").arg(tmp.path()).arg("--window").arg("5"));
     assert!(ok, "{text}");
     println!("{text}");
     let (wl, wd) = (col(tmp.path(), "work_liquid_j"), col(tmp.path(), "work_drive_j"));
@@ -102,12 +96,12 @@ fn the_roll_model_needs_almost_no_moment_to_follow_the_measured_empty_tank() {
 fn bad_analyses_are_refused_with_the_reason() {
     let tmp = tempfile::tempdir().unwrap();
     let case = root().join("cases/spheric9_water_linear.json");
-    let (ok, text) = run(slosh().arg("analyse").arg(&case).arg("--window").arg("0").arg("--out").arg(tmp.path()));
+    let (ok, text) = run(command().arg("analyse").arg(&case).arg("--window").arg("0").arg("--out").arg(tmp.path()));
     assert!(!ok && text.contains("--window"), "{text}");
-    let (ok, text) = run(slosh().arg("analyse").arg(&case).arg("--run").arg(tmp.path().join("nowhere")).arg("--out").arg(tmp.path()));
+    let (ok, text) = run(command().arg("analyse").arg(&case).arg("--run").arg(tmp.path().join("nowhere")).arg("--out").arg(tmp.path()));
     assert!(!ok && text.contains("nowhere") && text.contains("timeseries.csv"), "{text}");
     let forced = root().join("cases/verify/forced_roll_water_31s.json");
-    let (ok, text) = run(slosh().arg("analyse").arg(&forced).arg("--out").arg(tmp.path()));
+    let (ok, text) = run(command().arg("analyse").arg(&forced).arg("--out").arg(tmp.path()));
     assert!(!ok && text.contains("structure.model"), "{text}");
     assert!(!text.contains("panicked"), "{text}");
 }
@@ -132,7 +126,7 @@ fn a_runs_lag_and_amplitude_against_the_measured_roll_are_recovered() {
     w.flush().unwrap();
     let out = tmp.path().join("analysis");
     let case = root().join("cases/spheric9_water.json");
-    let (ok, text) = run(slosh().arg("analyse").arg(&case).arg("--run").arg(&dir).arg("--out").arg(&out));
+    let (ok, text) = run(command().arg("analyse").arg(&case).arg("--run").arg(&dir).arg("--out").arg(&out));
     assert!(ok, "{text}");
     let (l, r) = (col(&out, "lag_vs_measured_s"), col(&out, "amplitude_ratio_vs_measured"));
     let late = rows(&out, "late");
@@ -150,10 +144,10 @@ fn the_simulated_empty_tank_keeps_in_phase_with_the_measured_one() {
     let tmp = tempfile::tempdir().unwrap();
     let case = root().join("cases/spheric9_empty.json");
     let run_dir = tmp.path().join("empty");
-    let (ok, text) = run(slosh().arg("run").arg(&case).arg("--out").arg(&run_dir).arg("--quiet"));
+    let (ok, text) = run(command().arg("run").arg(&case).arg("--out").arg(&run_dir).arg("--quiet"));
     assert!(ok, "{text}");
     let out = tmp.path().join("analysis");
-    let (ok, text) = run(slosh().arg("analyse").arg(&case).arg("--run").arg(&run_dir).arg("--window").arg("5").arg("--out").arg(&out));
+    let (ok, text) = run(command().arg("analyse").arg(&case).arg("--run").arg(&run_dir).arg("--window").arg("5").arg("--out").arg(&out));
     assert!(ok, "{text}");
     let (l, r) = (col(&out, "lag_vs_measured_s"), col(&out, "amplitude_ratio_vs_measured"));
     let rs = rows(&out, "empty");

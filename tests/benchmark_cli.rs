@@ -2,18 +2,18 @@
 //! the indicator is computed against the empty tank, and the water run is analysed
 //! against the measured roll.
 
+mod common;
+
+use common::{command, root};
+
 use std::path::PathBuf;
 use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 #[test]
 fn a_coarse_short_benchmark_writes_its_table_plot_and_analysis() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("bm");
-    let o = Command::new(env!("CARGO_BIN_EXE_slosh"))
+    let o = command()
         .current_dir(root())
         .args(["benchmark", "spheric9", "--only", "empty,water", "--quiet", "--set", "end_time=2.0", "--set"])
         .arg(r#"fluid.resolution={"particles_across_depth": 8}"#)
@@ -50,6 +50,6 @@ fn a_coarse_short_benchmark_writes_its_table_plot_and_analysis() {
     assert!(a.lines().any(|l| l.starts_with("\"measured, water (moment inferred)\"") || l.starts_with("measured, water")), "{a}");
     assert!(a.lines().any(|l| l.starts_with("water,")), "{a}");
     // A condition the benchmark does not know.
-    let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(["benchmark", "spheric9", "--only", "honey"]).output().unwrap();
+    let o = command().current_dir(root()).args(["benchmark", "spheric9", "--only", "honey"]).output().unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("honey"));
 }

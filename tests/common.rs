@@ -9,6 +9,11 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The `slosh` program under test, to be given arguments.
+pub fn command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_slosh"))
+}
+
 /// Runs the `slosh` program with arguments.
 pub fn slosh(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_slosh")).args(args).current_dir(root()).output().expect("cannot start slosh")

@@ -1,16 +1,12 @@
 //! End-to-end tests of the coupling features of the program: checkpoints and resume,
 //! `slosh stability`, and case-file errors of the coupling section.
 
+mod common;
+
+use common::{command, root};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn slosh() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_slosh"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn run_ok(cmd: &mut Command) -> String {
     let out = cmd.output().expect("slosh runs");
@@ -85,16 +81,16 @@ fn a_resumed_run_gives_the_same_results_as_an_uninterrupted_one() {
         let parts = tmp.path().join("parts");
         // The linear case also goes through a `--set` override, which the checkpoint keeps.
         let set: &[&str] = if case.to_string_lossy().contains("linear") { &["--set", "coupling.dt=0.004"] } else { &[] };
-        run_ok(slosh().arg("run").arg(&case).arg("--out").arg(&whole).arg("--quiet").args(set));
+        run_ok(command().arg("run").arg(&case).arg("--out").arg(&whole).arg("--quiet").args(set));
         // Interrupted at 1.2 s (checkpoints every 0.5 s and at the stop), then resumed.
         let text = run_ok(
-            slosh().arg("run").arg(&case).arg("--out").arg(&parts).args(["--quiet", "--checkpoint-every", "0.5", "--until", "1.2"]).args(set),
+            command().arg("run").arg(&case).arg("--out").arg(&parts).args(["--quiet", "--checkpoint-every", "0.5", "--until", "1.2"]).args(set),
         );
         assert!(text.contains("stopped"), "{text}");
         let s = summary(&parts);
         assert!((s["end_time_s"].as_f64().unwrap() - 1.2).abs() < 1e-9, "{s}");
         assert!(parts.join("checkpoint/master.json").is_file());
-        run_ok(slosh().arg("run").arg("--resume").arg(&parts).arg("--quiet"));
+        run_ok(command().arg("run").arg("--resume").arg(&parts).arg("--quiet"));
         let s = summary(&parts);
         assert_eq!(s["status"], "completed");
         assert!(s["resumed_at_step"].as_u64().unwrap() > 0);
@@ -120,10 +116,10 @@ fn a_changed_case_is_not_resumed() {
     let tmp = tempfile::tempdir().unwrap();
     let case = cases(tmp.path()).swap_remove(1);
     let out = tmp.path().join("o");
-    run_ok(slosh().arg("run").arg(&case).arg("--out").arg(&out).args(["--quiet", "--until", "0.5"]));
+    run_ok(command().arg("run").arg(&case).arg("--out").arg(&out).args(["--quiet", "--until", "0.5"]));
     let text = std::fs::read_to_string(&case).unwrap().replace("\"stiffness\": 10.0", "\"stiffness\": 11.0");
     std::fs::write(&case, text).unwrap();
-    let o = slosh().arg("run").arg("--resume").arg(&out).output().unwrap();
+    let o = command().arg("run").arg("--resume").arg(&out).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("changed since the checkpoint"), "{err}");
 }
@@ -133,7 +129,7 @@ fn stability_sweep_finds_the_explicit_limit_of_the_rigid_liquid() {
     let tmp = tempfile::tempdir().unwrap();
     let case = root().join("cases/verify/rigid_liquid_linear.json");
     // r = I_a / I_s around the constant predictor's closed-form limit 1.
-    run_ok(slosh().arg("stability").arg(&case).args(["--param", "ratio", "--values", "0.9,1.1", "--end-time", "3", "--out"]).arg(tmp.path()));
+    run_ok(command().arg("stability").arg(&case).args(["--param", "ratio", "--values", "0.9,1.1", "--end-time", "3", "--out"]).arg(tmp.path()));
     let mut rd = csv::Reader::from_path(tmp.path().join("stability.csv")).unwrap();
     let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
     let h = rd.headers().unwrap().clone();
@@ -150,7 +146,7 @@ fn stability_sweep_finds_the_explicit_limit_of_the_rigid_liquid() {
     let case2 = tmp.path().join("implicit.json");
     std::fs::write(&case2, implicit).unwrap();
     let out2 = tmp.path().join("omega");
-    run_ok(slosh().arg("stability").arg(&case2).args(["--param", "omega", "--values", "1.2,1.45", "--end-time", "0.05", "--out"]).arg(&out2));
+    run_ok(command().arg("stability").arg(&case2).args(["--param", "omega", "--values", "1.2,1.45", "--end-time", "0.05", "--out"]).arg(&out2));
     let mut rd = csv::Reader::from_path(out2.join("stability.csv")).unwrap();
     let h = rd.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
@@ -159,7 +155,7 @@ fn stability_sweep_finds_the_explicit_limit_of_the_rigid_liquid() {
     assert!(col(&rows[0], "mean_iterations").parse::<f64>().unwrap() > 5.0);
     assert_eq!(col(&rows[1], "stable"), "false");
     assert!(col(&rows[1], "error").contains("did not converge"), "{:?}", rows[1]);
-    let o = slosh().arg("stability").arg(&case).args(["--param", "nonsense", "--values", "1"]).output().unwrap();
+    let o = command().arg("stability").arg(&case).args(["--param", "nonsense", "--values", "1"]).output().unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("unknown --param `nonsense`"));
 }
 
@@ -180,7 +176,7 @@ fn bad_coupling_settings_are_clear_errors() {
         let text = text.replace(from, to);
         let p = tmp.path().join("c.json");
         std::fs::write(&p, text).unwrap();
-        let o = slosh().arg("check").arg(&p).output().unwrap();
+        let o = command().arg("check").arg(&p).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         match expect {
             None => assert!(o.status.success(), "{err}"),

@@ -1,15 +1,15 @@
 //! End-to-end runs of the fluid verification cases in `cases/verify/` (coarse).
 
+mod common;
+
+use common::{command, root};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// Runs `slosh run` on a case and returns its time series (t, phi, q) and stderr.
 fn run_case(case: &Path, out: &Path) -> (bool, Vec<(f64, f64, f64)>, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_slosh"))
+    let o = command()
         .args(["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
         .output()
         .expect("slosh runs");
@@ -138,14 +138,14 @@ fn bad_fluid_cases_are_refused() {
     ] {
         let p = dir.path().join("bad.json");
         std::fs::write(&p, base.replace(from, to)).unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_slosh")).args(["check", p.to_str().unwrap()]).output().unwrap();
+        let o = command().args(["check", p.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && err.contains(expect), "expected `{expect}` in: {err}");
     }
     // A forced time step above the acoustic limit is refused, naming the field.
     let p = dir.path().join("dt.json");
     std::fs::write(&p, base.replace("\"settling_time\": 1.0", "\"time_step\": 0.002")).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_slosh")).args(["check", p.to_str().unwrap()]).output().unwrap();
+    let o = command().args(["check", p.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("time_step") && err.contains("acoustic"), "{err}");
     // One that breaks the viscous limit (a very viscous liquid) fails during the run,

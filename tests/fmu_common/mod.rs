@@ -6,15 +6,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-/// The repository root.
-pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+#[path = "../common.rs"]
+mod common;
 
-/// The `slosh` program under test.
-pub fn slosh() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_slosh"))
-}
+/// The repository root and the `slosh` program under test (the shared helpers).
+pub use common::{command as slosh, root};
 
 /// The Python with fmpy and pythonfmu; the tests fail (not skip) without it.
 pub fn python() -> PathBuf {
