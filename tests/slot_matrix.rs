@@ -119,12 +119,15 @@ fn run_cell(dir: &Path, s: &str, l: &str, scheme: &str) -> Outcome {
     Outcome::Ran { t: c[0].clone(), phi: c[1].clone() }
 }
 
+/// A cell: structure, liquid, scheme.
+type Cell = (&'static str, &'static str, &'static str);
+
 /// Runs every cell of `structures` x liquids x schemes, two at a time.
-fn run_matrix(name: &str, structures: &[&'static str]) -> (PathBuf, Vec<(&'static str, &'static str, &'static str)>, Vec<Outcome>) {
+fn run_matrix(name: &str, structures: &[&'static str]) -> (PathBuf, Vec<Cell>, Vec<Outcome>) {
     let dir = scratch(name);
     // Export and build the FMUs once, before the workers need them.
     let _ = (exported_fmu(), exported_fmu3(), python_fmu());
-    let cells: Vec<(&'static str, &'static str, &'static str)> =
+    let cells: Vec<Cell> =
         structures.iter().flat_map(|s| LIQUIDS.iter().flat_map(move |l| SCHEMES.iter().map(move |k| (*s, *l, *k)))).collect();
     let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; cells.len()]);
     let next = AtomicUsize::new(0);
