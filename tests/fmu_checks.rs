@@ -234,3 +234,28 @@ fn a_library_without_fmi_symbols_names_the_fmu_and_member() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("nosym.fmu") && e.contains("binaries/linux64/RollSdof.so"), "{e}");
 }
+
+/// An FMI 2.0 `fmi2Discard` of a stopping FMU says why (it said only "fmi2DoStep
+/// returned fmi2Discard"): tests/python/StopPy.py refuses its steps from t = 0.5 s, and
+/// PythonFMU answers `fmi2GetBooleanStatus(fmi2Terminated)` with true.
+#[test]
+fn a_discarded_step_says_why() {
+    let dir = scratch("discard");
+    let out = std::process::Command::new(python())
+        .args(["-m", "pythonfmu", "build", "-f"])
+        .arg(root().join("tests/python/StopPy.py"))
+        .arg("-d")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "pythonfmu build failed: {}", stderr(&out));
+    let case = write_case(&dir, "c.json", json!({
+        "name": "stop", "end_time": 1.0, "coupling": { "dt": 0.1 },
+        "structure": { "model": "fmu", "file": dir.join("StopPy.fmu") }
+    }));
+    let o = slosh().arg("run").arg(&case).arg("--out").arg(dir.join("out")).arg("--quiet").output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("fmi2DoStep returned fmi2Discard at t = 0.5 s"), "{e}");
+    assert!(e.contains("asks to end the simulation") && e.contains("fmi2Terminated") && e.contains("last successful time is t = 0.5 s"), "{e}");
+}
