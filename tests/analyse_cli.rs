@@ -6,7 +6,7 @@ mod common;
 
 use common::{command, root};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 fn run(cmd: &mut Command) -> (bool, String) {

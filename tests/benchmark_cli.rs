@@ -6,9 +6,6 @@ mod common;
 
 use common::{command, root};
 
-use std::path::PathBuf;
-use std::process::Command;
-
 #[test]
 fn a_coarse_short_benchmark_writes_its_table_plot_and_analysis() {
     let tmp = tempfile::tempdir().unwrap();

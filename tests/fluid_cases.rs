@@ -4,8 +4,7 @@ mod common;
 
 use common::{command, root};
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 /// Runs `slosh run` on a case and returns its time series (t, phi, q) and stderr.
 fn run_case(case: &Path, out: &Path) -> (bool, Vec<(f64, f64, f64)>, String) {
