@@ -136,6 +136,9 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
             Some(Box::new(SignalTable::new(FLUID, t, vec![("Q_fluid".into(), q)])?))
         }
         Some(f @ FluidConfig::LinearSloshing { .. }) => Some(Box::new(LiquidComponent::new(FLUID, LinearSloshingLiquid::new(f.linear_sloshing_params()?).context("fluid")?))),
+        Some(f @ FluidConfig::ShallowWater { .. }) => {
+            Some(Box::new(LiquidComponent::new(FLUID, slosh_fluid::ShallowWaterLiquid::new(f.shallow_water_params()?).context("fluid")?)))
+        }
         Some(FluidConfig::RigidLiquid { added_inertia, mass, com_x, com_y, g }) => {
             let p = RigidLiquidParams { added_inertia: *added_inertia, mass: *mass, com_x: *com_x, com_y: *com_y, g: *g };
             Some(Box::new(LiquidComponent::new(FLUID, RigidLiquid::new(p).context("fluid")?)))

@@ -486,6 +486,35 @@ pub enum FluidConfig {
         #[serde(default = "d_g")]
         gravity: f64,
     },
+    /// Nonlinear shallow water in the tank frame ([`slosh_fluid::shallow_water`]): finite
+    /// volumes, HLL, MUSCL, SSP-RK3, wetting and drying; the fast model of the hierarchy.
+    ShallowWater {
+        /// Tank geometry and fill; the SPHERIC tank with 92 mm by default.
+        #[serde(default)]
+        tank: TankConfig,
+        /// The liquid.
+        liquid: LiquidConfig,
+        /// Number of cells along the tank.
+        #[serde(default = "d_sw_cells")]
+        cells: usize,
+        /// Courant number of the SSP-RK3 steps.
+        #[serde(default = "d_sw_cfl")]
+        cfl: f64,
+        /// Friction of the bottom and the front/back walls: `laminar` (default),
+        /// `turbulent` or `none`.
+        #[serde(default)]
+        friction: slosh_fluid::SwFriction,
+        /// Tune the first mode to the exact linear frequency (off by default).
+        #[serde(default)]
+        dispersion_correction: bool,
+        /// Add the vertical inertia's moment that the hydrostatic pressure misses (off by
+        /// default).
+        #[serde(default)]
+        vertical_inertia: bool,
+        /// Gravity [m/s2].
+        #[serde(default = "d_g")]
+        gravity: f64,
+    },
     /// The liquid frozen as a rigid body: `Q = -I_a phi'' + m g (y_c sin(phi) - x_c cos(phi))`.
     RigidLiquid {
         /// Its moment of inertia about O, `I_a` [kg m^2].
@@ -502,6 +531,12 @@ pub enum FluidConfig {
     },
 }
 
+fn d_sw_cells() -> usize {
+    200
+}
+fn d_sw_cfl() -> f64 {
+    0.45
+}
 fn d_modes() -> usize {
     32
 }
@@ -713,6 +748,9 @@ impl Case {
         if let Some(f @ FluidConfig::LinearSloshing { .. }) = &self.fluid {
             f.linear_sloshing_params()?.validate().map_err(|e| anyhow::anyhow!("fluid: {e}"))?;
         }
+        if let Some(f @ FluidConfig::ShallowWater { .. }) = &self.fluid {
+            f.shallow_water_params()?.validate().map_err(|e| anyhow::anyhow!("fluid.{}", e.trim_start_matches('`')))?;
+        }
         if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, .. }) = &self.fluid {
             f.sph_config()?.validate().map_err(|e| anyhow::anyhow!("fluid: {e}"))?;
             check("fluid.settling_time", *settling_time, *settling_time >= 0.0, "must not be negative")?;
@@ -773,6 +811,27 @@ impl FluidConfig {
             g: *gravity,
             modes: *modes,
             damping: *damping,
+        })
+    }
+    /// The parameters of a shallow-water fluid (an error for other models).
+    pub fn shallow_water_params(&self) -> Result<slosh_fluid::ShallowWaterParams> {
+        let FluidConfig::ShallowWater { tank, liquid, cells, cfl, friction, dispersion_correction, vertical_inertia, gravity } = self else {
+            bail!("not a shallow-water fluid");
+        };
+        let (rho, nu) = liquid.properties()?;
+        Ok(slosh_fluid::ShallowWaterParams {
+            length: tank.length,
+            fill: tank.fill,
+            bottom: -tank.axis_height,
+            depth: tank.depth,
+            rho,
+            nu,
+            g: *gravity,
+            cells: *cells,
+            cfl: *cfl,
+            friction: *friction,
+            dispersion_correction: *dispersion_correction,
+            vertical_inertia: *vertical_inertia,
         })
     }
     /// The solver configuration of an SPH fluid (an error for other models).

@@ -1,0 +1,56 @@
+//! The shallow-water liquid through the program: the static tilt case stays at rest with
+//! the liquid polygon's moment, a short coupled run of the water case, and `slosh check`
+//! naming a bad shallow-water field.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn static_tilt_5deg_sw_gives_the_exact_moment() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = slosh(&["run", "cases/verify/static_tilt_5deg_sw.json", "--quiet", "--out", dir.path().to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c = columns(&dir.path().join("timeseries.csv"), &["t_s", "q_fluid_nm"]);
+    // The trapezoid under h0 - x tan(5 deg) in the 0.9 m tank, 0.47 m below O, 62 mm deep.
+    let th = 5f64.to_radians();
+    let (l, h0, yb) = (0.9f64, 0.092, -0.47);
+    let exact = 998.0 * 9.81 * 0.062 * th.sin() * (l.powi(3) / 12.0 + yb * h0 * l + 0.5 * h0 * h0 * l + th.tan().powi(2) * l.powi(3) / 24.0);
+    assert!((exact - 1.369).abs() < 5e-4);
+    let worst = c[1].iter().map(|q| (q - exact).abs()).fold(0.0, f64::max);
+    eprintln!("static tilt 5 deg, shallow water: exact {exact:.6} N m, worst deviation {worst:.2e} N m over {} rows", c[1].len());
+    assert!(worst < 1e-10, "{worst}");
+}
+
+#[test]
+fn a_short_coupled_water_run_is_finite_and_rolls() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = std::fs::read_to_string(root().join("cases/spheric9_water_sw.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
+    v["end_time"] = serde_json::json!(3.0);
+    v["structure"]["mass_motion"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+    v["reference"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+    v["output"]["plot"] = serde_json::json!(false);
+    let p = dir.path().join("c.json");
+    std::fs::write(&p, v.to_string()).unwrap();
+    let out = slosh(&["run", p.to_str().unwrap(), "--quiet", "--out", dir.path().join("o").to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = json(&dir.path().join("o/summary.json"));
+    let max = s["max_abs_phi_deg"]["all"].as_f64().unwrap();
+    eprintln!("water, shallow water, 0-3 s: max |phi| {max:.3} deg");
+    // The measured water roll reaches about 2 deg by 3 s; the empty tank a little more.
+    assert!(max > 0.5 && max < 6.0, "{max}");
+}
+
+#[test]
+fn check_names_bad_shallow_water_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let base: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root().join("cases/verify/static_tilt_5deg_sw.json")).unwrap()).unwrap();
+    for (field, value, needle) in [("cells", serde_json::json!(2), "fluid.cells"), ("cfl", serde_json::json!(1.5), "fluid.cfl"), ("friction", serde_json::json!("sticky"), "sticky")] {
+        let mut v = base.clone();
+        v["fluid"][field] = value;
+        let p = dir.path().join(format!("{field}.json"));
+        std::fs::write(&p, v.to_string()).unwrap();
+        assert_fails_with(&slosh(&["check", p.to_str().unwrap()]), &[needle]);
+    }
+}
