@@ -79,9 +79,11 @@
 //! linear frequency (higher modes are still too fast). Energy: the inviscid corrected
 //! model conserves the kinetic energy plus `alpha` times the potential energy of the
 //! surface's departure from its rest level, not the physical energy; in a free wave the
-//! physical energy then oscillates by `(1 - alpha)` of its potential part (about 1.7 % of
-//! the wave's energy, twice per period) with no drift, and under forcing the work done by
-//! the tank is exchanged against the modified energy. The moment reported keeps the
+//! physical energy then swings, twice per period, between its start (all potential) and
+//! `alpha` of it (all kinetic): by `1 - alpha` = 3.3 % of the wave's energy, its period
+//! mean 1.7 % low, with no drift (measured: 3.30 % and 0.983 over the fourth second of a
+//! free 1 mm mode, against 0.0055 % and 0.9999 without the correction); under forcing the
+//! tank's work is exchanged against the modified energy. The moment reported keeps the
 //! physical hydrostatic pressure `g cos phi` of the corrected surface on the walls and the
 //! bottom (the correction stands for a non-hydrostatic pressure the moment does not see),
 //! so with it on the two moments below differ by a few percent of the dynamic moment.
@@ -539,9 +541,8 @@ impl ShallowWater {
         }
         s.max_speed = max_speed;
         let extra = (1.0 - self.alpha) * p.g * sn;
-        for i in 0..n {
-            let (hl, hr) = ((h[i] - 0.5 * s.dh[i]).max(0.0), (h[i] + 0.5 * s.dh[i]).max(0.0));
-            let hi = h[i];
+        for (i, &hi) in h.iter().enumerate() {
+            let (hl, hr) = ((hi - 0.5 * s.dh[i]).max(0.0), (hi + 0.5 * s.dh[i]).max(0.0));
             let ux = s.du[i] / dx;
             let src = -gflux * 0.5 * (hl + hr) * t + hi * (a * (yb + 0.5 * hi) + w * w * self.x[i]) - extra * hi - w * hi * hi * ux;
             s.rhs_h[i] = -(s.fh[i + 1] - s.fh[i]) / dx;
@@ -600,9 +601,8 @@ impl ShallowWater {
         let (mut h, mut q) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
         clean(&mut h, &mut q);
         if self.params.friction != SwFriction::None {
-            for i in 0..n {
-                let r = &self.rates[i];
-                q[i] /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
+            for (qi, r) in q.iter_mut().zip(&self.rates) {
+                *qi /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
             }
         }
         self.h = h;

@@ -330,3 +330,39 @@ fn saved_state_repeats_a_step_bit_for_bit() {
     assert_eq!(q1.to_bits(), liq.moment().to_bits());
     assert!(h1.iter().zip(liq.model().depths()).all(|(a, b)| a.to_bits() == b.to_bits()));
 }
+
+/// What the dispersion correction does to energy: a free first mode (1 mm, inviscid, 100
+/// cells, 4 s) keeps its physical wave energy without the correction (to the scheme's
+/// own dissipation); with it the physical energy swings by about (1 - alpha) of the
+/// potential part, twice a period, around the same slow decay.
+#[test]
+fn dispersion_correction_swings_the_physical_energy_without_drift() {
+    let mut swing = Vec::new();
+    for corrected in [false, true] {
+        let mut rest = sw(100, SwFriction::None, corrected);
+        rest.initialize(0.0, [0.0; 3]).unwrap();
+        let e_rest = rest.variable(var(&rest, "energy"));
+        let mut liq = sw(100, SwFriction::None, corrected);
+        let (x, k, dx) = (liq.model().centres().to_vec(), PI / 0.9, liq.model().dx());
+        let h: Vec<f64> = x.iter().map(|&x| 0.092 + 1e-3 * ((k * (x + 0.5 * dx)).cos() - (k * (x - 0.5 * dx)).cos()) / (-k * dx)).collect();
+        liq.model_mut().set_state(&h, &vec![0.0; 100]).unwrap();
+        liq.initialize_from_state(0.0, [0.0; 3]);
+        let ie = var(&liq, "energy");
+        let e0 = liq.variable(ie) - e_rest;
+        let mut e = Vec::new();
+        for n in 0..2000 {
+            liq.advance(n as f64 * 0.002, 0.002, RollKinematics::held([0.0; 3])).unwrap();
+            e.push(liq.variable(ie) - e_rest);
+        }
+        // Over the last period: the swing, and the mean against the start.
+        let tail = &e[e.len() - 950..];
+        let (lo, hi) = tail.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| (a.0.min(v), a.1.max(v)));
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        eprintln!("free first mode, corrected {corrected}: wave energy {e0:.4e} J at 0; over the last period mean {:.4}, swing {:.4}% of the start", mean / e0, 100.0 * (hi - lo) / e0);
+        swing.push(((hi - lo) / e0, mean / e0));
+    }
+    let alpha = { let kh = PI / 0.9 * 0.092; kh.tanh() / kh };
+    assert!(swing[0].0 < 0.005, "{swing:?}");
+    assert!((swing[1].0 - (1.0 - alpha)).abs() < 0.5 * (1.0 - alpha), "{swing:?} vs {}", 1.0 - alpha);
+    assert!((swing[1].1 - swing[0].1).abs() < 0.02 && swing[0].1 > 0.95, "{swing:?}");
+}
