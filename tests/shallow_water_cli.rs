@@ -54,3 +54,30 @@ fn check_names_bad_shallow_water_fields() {
         assert_fails_with(&slosh(&["check", p.to_str().unwrap()]), &[needle]);
     }
 }
+
+#[test]
+fn a_resumed_shallow_water_run_matches_a_straight_one_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = std::fs::read_to_string(root().join("cases/spheric9_water_sw.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
+    v["end_time"] = serde_json::json!(2.0);
+    v["fluid"]["cells"] = serde_json::json!(100);
+    v["structure"]["mass_motion"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+    v["reference"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+    v["output"]["plot"] = serde_json::json!(false);
+    let p = dir.path().join("c.json");
+    std::fs::write(&p, v.to_string()).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let run = |args: &[&str]| {
+        let out = slosh(args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    run(&["run", p.to_str().unwrap(), "--quiet", "--out", a.to_str().unwrap()]);
+    run(&["run", p.to_str().unwrap(), "--quiet", "--out", b.to_str().unwrap(), "--until", "1.0"]);
+    run(&["run", "--resume", b.to_str().unwrap(), "--quiet"]);
+    let (ca, cb) = (columns(&a.join("timeseries.csv"), &["t_s", "phi_rad", "q_fluid_nm"]), columns(&b.join("timeseries.csv"), &["t_s", "phi_rad", "q_fluid_nm"]));
+    assert_eq!(ca[0].last(), cb[0].last());
+    for k in 1..3 {
+        assert_eq!(ca[k].last().unwrap().to_bits(), cb[k].last().unwrap().to_bits(), "column {k}");
+    }
+}

@@ -21,7 +21,7 @@
 //! g_n(x) = g cos phi + phi'' x - phi'^2 y_m + 2 phi' u,   y_m = y_b + h/2
 //! ```
 //!
-//! (the centrifugal term at the column's mid-height; it is 0.2 % of g at 0.5 rad/s) and,
+//! (the centrifugal term at the column's mid-height, about 1 % of g at 0.5 rad/s) and,
 //! integrated over the flat bottom's column, the depth-integrated pressure is
 //! `g_n h^2 / 2` with no bottom source. Integrating the x-momentum over the column
 //! (`int y dy = h y_m`, and the depth-mean vertical velocity `-h u_x / 2` from
