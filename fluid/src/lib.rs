@@ -4,6 +4,7 @@
 //! | liquid model | type | what it is |
 //! |---|---|---|
 //! | `sph` | [`SphLiquid`] | weakly-compressible SPH (below), generic over the dimension |
+//! | `shallow_water` | [`ShallowWaterLiquid`] | nonlinear depth-averaged flow (finite volumes) |
 //! | `linear_sloshing` | [`LinearSloshingLiquid`] | linear potential-flow modes |
 //! | `rigid_liquid` | [`RigidLiquid`] | the liquid frozen as a rigid body |
 //!
