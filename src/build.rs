@@ -20,7 +20,7 @@ pub const FLUID: &str = "fluid";
 /// Builds the mass-motion law of a case.
 pub fn mass_motion(case: &Case, cfg: &MassMotionConfig) -> Result<Arc<dyn MassMotion>> {
     Ok(match cfg {
-        MassMotionConfig::Table { file, columns } => {
+        MassMotionConfig::Table { file, columns, .. } => {
             let cols = match columns {
                 Some(c) => TableColumns { t: c.t.clone(), xi: c.xi.clone(), xi_dot: c.xi_dot.clone(), xi_ddot: c.xi_ddot.clone() },
                 None => TableColumns::default(),
@@ -84,7 +84,7 @@ pub fn prescribed_motion(case: &Case, cfg: &PrescribedConfig) -> Result<Prescrib
             phase: phase_deg.to_radians(),
             ramp: *ramp,
         },
-        PrescribedConfig::Table { file, time_column, column, half_window } => {
+        PrescribedConfig::Table { file, time_column, column, half_window, .. } => {
             let path = case.resolve(file);
             let mut data = slosh_structure::read_csv_columns(&path, &[time_column, column]).context("structure.motion")?;
             let phi: Vec<f64> = data.pop().unwrap_or_default().iter().map(|d| d.to_radians()).collect();
@@ -129,7 +129,7 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
     Ok(match &case.fluid {
         None => None,
         Some(FluidConfig::Sph { .. }) => fluid_in(case, None)?,
-        Some(FluidConfig::Table { file, time_column, column }) => {
+        Some(FluidConfig::Table { file, time_column, column, .. }) => {
             let mut data = slosh_structure::read_csv_columns(&case.resolve(file), &[time_column, column]).context("fluid")?;
             let q = data.pop().unwrap_or_default();
             let t = data.pop().unwrap_or_default();
@@ -145,6 +145,7 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
 
 /// Builds the whole system: fluid first (so that the staggered scheme feeds the
 /// structure the fluid's new moment), then the structure, then the connections.
+#[allow(dead_code)] // `slosh check` builds the whole co-simulation now
 pub fn system(case: &Case) -> Result<System> {
     system_in(case, None)
 }

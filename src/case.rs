@@ -226,7 +226,64 @@ pub enum PrescribedConfig {
         /// Half-width of the smoothing window [s].
         #[serde(default = "default_half_window")]
         half_window: f64,
+        /// A table that ends before the run: an error (default) or `hold` its last value.
+        #[serde(default)]
+        beyond_end: BeyondEnd,
     },
+}
+
+/// What a table that does not cover the run does outside its times.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BeyondEnd {
+    /// Refuse the run.
+    #[default]
+    Error,
+    /// Hold the first and last values.
+    Hold,
+}
+
+/// Checks that every table that drives the run (mass motion, prescribed roll,
+/// moment) covers it from `start_time` to `end_time`, unless it says `"beyond_end": "hold"`.
+pub fn check_tables(case: &Case) -> Result<()> {
+    let mut tables: Vec<(&str, &Path, &str, BeyondEnd)> = Vec::new();
+    let default_t = "t_s";
+    match &case.structure {
+        StructureConfig::SphericRoll { mass_motion: MassMotionConfig::Table { file, columns, beyond_end }, .. } => {
+            let t = columns.as_ref().map_or(default_t, |c| c.t.as_str());
+            tables.push(("structure.mass_motion", file, t, *beyond_end));
+        }
+        StructureConfig::Prescribed { motion: PrescribedConfig::Table { file, time_column, beyond_end, .. } } => {
+            tables.push(("structure.motion", file, time_column, *beyond_end));
+        }
+        _ => {}
+    }
+    if let Some(FluidConfig::Table { file, time_column, beyond_end, .. }) = &case.fluid {
+        tables.push(("fluid", file, time_column, *beyond_end));
+    }
+    for (field, file, col, beyond) in tables {
+        if beyond == BeyondEnd::Hold {
+            continue;
+        }
+        let path = case.resolve(file);
+        let t = slosh_structure::read_csv_columns(&path, &[col]).with_context(|| field.to_string())?.pop().unwrap_or_default();
+        let (Some(first), Some(last)) = (t.first().copied(), t.last().copied()) else {
+            bail!("`{field}.file`: `{}` has no rows", path.display());
+        };
+        let tol = 1e-9 * case.end_time.abs().max(1.0);
+        if last < case.end_time - tol || first > case.start_time + tol {
+            bail!(
+                "`{field}.file`: `{}` covers {} s to {} s, the run {} s to {} s: a table shorter than the run would be held \
+                 at its end value; shorten the run or set `{field}.beyond_end` to \"hold\"",
+                path.display(),
+                crate::num::fmt(first),
+                crate::num::fmt(last),
+                crate::num::fmt(case.start_time),
+                crate::num::fmt(case.end_time)
+            );
+        }
+    }
+    Ok(())
 }
 
 fn default_half_window() -> f64 {
@@ -379,6 +436,9 @@ pub enum MassMotionConfig {
         /// Column names; the measured record's by default.
         #[serde(default)]
         columns: Option<MassColumns>,
+        /// A table that ends before the run: an error (default) or `hold` its last value.
+        #[serde(default)]
+        beyond_end: BeyondEnd,
     },
     /// `xi = A sin(2 pi t / T + phase)` with an optional ramp.
     Sinusoid {
@@ -466,6 +526,9 @@ pub enum FluidConfig {
         time_column: String,
         /// Moment column [N m].
         column: String,
+        /// A table that ends before the run: an error (default) or `hold` its last value.
+        #[serde(default)]
+        beyond_end: BeyondEnd,
     },
     /// Linear potential-flow sloshing: the tank's antisymmetric modes as damped
     /// oscillators ([`slosh_fluid::linear_sloshing`]); exact for small waves.
@@ -596,12 +659,16 @@ pub fn apply_override(doc: &mut serde_json::Value, spec: &str) -> Result<()> {
     Ok(())
 }
 
+/// The largest step count that an f64 holds exactly (2^53).
+pub const MAX_COUNTABLE_STEPS: f64 = 9_007_199_254_740_992.0;
+
 fn check(field: &str, value: f64, ok: bool, why: &str) -> Result<()> {
+    let v = crate::num::fmt(value);
     if !value.is_finite() {
-        bail!("`{field}` = {value} is not a finite number");
+        bail!("`{field}` = {v} is not a finite number");
     }
     if !ok {
-        bail!("`{field}` = {value}: {why}");
+        bail!("`{field}` = {v}: {why}");
     }
     Ok(())
 }
@@ -657,6 +724,7 @@ impl Case {
             self.coupling.dt <= self.end_time - self.start_time,
             "is longer than the run",
         )?;
+        self.check_step_count()?;
         if let Some(c) = self.output.checkpoint_every {
             check("output.checkpoint_every", c, c > 0.0, "must be positive")?;
         }
@@ -668,8 +736,8 @@ impl Case {
             imp.convergence.validate().map_err(|e| anyhow::anyhow!("`coupling.implicit.convergence`: {e}"))?;
             imp.accelerator.validate().map_err(|e| anyhow::anyhow!("`coupling.implicit.accelerator`: {e}"))?;
         }
-        if let Some((name, _)) = self.coupling.substeps.iter().find(|(_, n)| **n == 0) {
-            bail!("`coupling.substeps.{name}` must be at least 1");
+        if let Some((name, n)) = self.coupling.substeps.iter().find(|(_, n)| **n == 0 || **n > 1_000_000) {
+            bail!("`coupling.substeps.{name}` = {n} must be between 1 and 1000000");
         }
         if self.output.every == 0 {
             bail!("`output.every` must be at least 1");
@@ -719,8 +787,8 @@ impl Case {
             if let Some(v) = vtk_interval {
                 check("fluid.vtk_interval", *v, *v > 0.0, "must be positive")?;
             }
-            if *threads == 0 {
-                bail!("`fluid.threads` must be at least 1");
+            if *threads == 0 || *threads > 1024 {
+                bail!("`fluid.threads` = {threads} must be between 1 and 1024");
             }
         }
         if let StructureConfig::Prescribed { motion } = &self.structure {
@@ -743,6 +811,47 @@ impl Case {
             if r.unit != "deg" && r.unit != "rad" {
                 bail!("`reference.unit` = {:?}: must be \"deg\" or \"rad\"", r.unit);
             }
+        }
+        Ok(())
+    }
+
+    /// The number of coupling steps from `start_time` to `end_time` (a whole number
+    /// once validated: a step that does not divide the run is refused).
+    pub fn n_steps(&self) -> u64 {
+        ((self.end_time - self.start_time) / self.coupling.dt).round() as u64
+    }
+
+    /// The run must be a whole number of coupling steps, and that number must be
+    /// countable exactly (at most 2^53).
+    fn check_step_count(&self) -> Result<()> {
+        let span = self.end_time - self.start_time;
+        let x = span / self.coupling.dt;
+        if !(x <= MAX_COUNTABLE_STEPS) {
+            bail!(
+                "`coupling.dt` = {}: {} s in steps of {} s is {} coupling steps, more than can be counted exactly ({})",
+                crate::num::fmt(self.coupling.dt),
+                crate::num::fmt(span),
+                crate::num::fmt(self.coupling.dt),
+                crate::num::sig(x, 4),
+                crate::num::fmt(MAX_COUNTABLE_STEPS)
+            );
+        }
+        let k = x.round();
+        if (x - k).abs() > 1e-6f64.max(1e-9 * x) {
+            let (lo, hi) = (x.floor().max(1.0), x.ceil());
+            bail!(
+                "`coupling.dt` = {} does not divide the run from start_time {} s to end_time {} s ({} steps): the last \
+                 step would end at {} s; choose a step that divides it, e.g. {} ({} steps) or {} ({} steps)",
+                crate::num::fmt(self.coupling.dt),
+                crate::num::fmt(self.start_time),
+                crate::num::fmt(self.end_time),
+                crate::num::sig(x, 10),
+                crate::num::sig(self.start_time + hi * self.coupling.dt, 10),
+                crate::num::sig(span / hi, 10),
+                hi,
+                crate::num::sig(span / lo, 10),
+                lo
+            );
         }
         Ok(())
     }

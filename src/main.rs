@@ -8,7 +8,9 @@ mod build;
 mod case;
 mod fmu_cmd;
 mod identify;
+mod limits;
 mod moment_plot;
+mod num;
 mod plot;
 mod reference;
 mod run;
@@ -54,6 +56,14 @@ enum Command {
         /// Override a case value: `--set coupling.dt=0.002` (VALUE is JSON or a string).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// Clear another run's files (timeseries.csv, summary.json, checkpoint/, plots)
+        /// from the output folder first; without it such a folder is refused.
+        #[arg(long, conflicts_with = "resume")]
+        overwrite: bool,
+        /// Run past the soft limits (memory available now, step count, wall time,
+        /// output size); see `slosh check`.
+        #[arg(long)]
+        force: bool,
     },
     /// Sweep one parameter and judge the coupling's stability at each value:
     /// writes stability.csv and stability.png.
@@ -200,6 +210,9 @@ enum Command {
         /// Override a case value, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// Accept a case beyond the soft limits, as `run --force` would.
+        #[arg(long)]
+        force: bool,
     },
     /// FMI: export the roll model as an FMU.
     Fmu {
@@ -210,7 +223,9 @@ enum Command {
 
 fn main() -> ExitCode {
     match real_main() {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        // Interrupted by SIGINT or SIGTERM, with its summary (and checkpoint) written.
+        Ok(false) => ExitCode::from(130),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
@@ -218,16 +233,29 @@ fn main() -> ExitCode {
     }
 }
 
-fn real_main() -> Result<()> {
+/// Stops a run at the end of its step on the first SIGINT or SIGTERM (it writes its
+/// summary and a checkpoint); a second one ends the program at once.
+fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| {
+        if run::INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("interrupted: stopping after this step (again to stop at once)");
+    });
+}
+
+/// Ok(false) for a run stopped by a signal.
+fn real_main() -> Result<bool> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, out, quiet, checkpoint_every, resume, until, overrides } => {
+        Command::Run { case, out, quiet, checkpoint_every, resume, until, overrides, overwrite, force } => {
+            install_interrupt_handler();
             let r = match (resume, case) {
                 (Some(dir), _) => {
                     if !overrides.is_empty() {
                         anyhow::bail!("--set cannot be combined with --resume (the checkpoint keeps the run's overrides)");
                     }
-                    run::resume(&dir, !quiet, until)?
+                    run::resume(&dir, !quiet, until, force)?
                 }
                 (None, Some(case)) => {
                     let c = case::Case::load_with(&case, &overrides)?;
@@ -241,6 +269,8 @@ fn real_main() -> Result<()> {
                         progress: !quiet,
                         checkpoint_every: checkpoint_every.or(c.output.checkpoint_every),
                         until,
+                        force,
+                        overwrite,
                     };
                     run::run_with(&c, &out, &opts)?
                 }
@@ -248,7 +278,10 @@ fn real_main() -> Result<()> {
             };
             println!("{}", serde_json::to_string_pretty(&r.summary)?);
             println!("outputs in {}", r.out.display());
-            Ok(())
+            if r.interrupted {
+                eprintln!("interrupted at t = {} s; continue with `slosh run --resume {}`", num::fmt(r.summary["end_time_s"].as_f64().unwrap_or(f64::NAN)), r.out.display());
+            }
+            Ok(!r.interrupted)
         }
         Command::Stability { case, param, values, out, growth_tol, windows, end_time, overrides } => {
             let mut c = case::Case::load_with(&case, &overrides)?;
@@ -272,7 +305,7 @@ fn real_main() -> Result<()> {
                 );
             }
             println!("outputs in {}", out.display());
-            Ok(())
+            Ok(true)
         }
         Command::Sweep { case, param, values, out, overrides, quiet } => {
             let values = sweep::split_values(&values)?;
@@ -280,7 +313,7 @@ fn real_main() -> Result<()> {
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(&cases[0].name).join(format!("sweep_{param}")));
             sweep::sweep(&cases, &param, &values, &out, !quiet)?;
             println!("outputs in {}", out.display());
-            Ok(())
+            Ok(true)
         }
         Command::Identify { case, params, window, step, tol, max_iterations, out, overrides, quiet } => {
             let window = match window.as_deref() {
@@ -296,7 +329,7 @@ fn real_main() -> Result<()> {
             print!("{}", identify::report(&s, &fit));
             println!("fitted: {}", identify::fitted_overrides(&s, &fit).iter().map(|o| format!("--set {o}")).collect::<Vec<_>>().join(" "));
             println!("outputs in {}", out.display());
-            Ok(())
+            Ok(true)
         }
         Command::Benchmark { name, preset, out, only, overrides, quiet } => {
             if name != "spheric9" {
@@ -316,14 +349,14 @@ fn real_main() -> Result<()> {
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(format!("benchmark_{name}_{preset}")));
             benchmark::run_benchmark(&conditions, &all, &out, !quiet)?;
             println!("outputs in {}", out.display());
-            Ok(())
+            Ok(true)
         }
         Command::Bench { seconds, quick, json } => {
             let rows = bench::run(seconds, quick)?;
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&rows)?)?;
             }
-            Ok(())
+            Ok(true)
         }
         Command::Analyse { case, mut runs, window, out, overrides } => {
             let c = case::Case::load_with(&case, &overrides)?;
@@ -335,17 +368,33 @@ fn real_main() -> Result<()> {
             let rows = analyse::analyse(&c, &runs, window, &out)?;
             print!("{}", analyse::table(&rows));
             println!("outputs in {}", out.display());
-            Ok(())
+            Ok(true)
         }
-        Command::Check { case, overrides } => {
+        Command::Check { case, overrides, force } => {
             let c = case::Case::load_with(&case, &overrides)?;
-            // Building the components reads every table the case names.
-            build::system(&c)?;
-            println!("{}: ok ({} s, coupling step {} s)", case.display(), c.end_time - c.start_time, c.coupling.dt);
-            Ok(())
+            // The cost first: nothing is built that cannot fit.
+            let cost = limits::estimate(&c, None);
+            let report = cost.report();
+            cost.enforce(force).map_err(|e| anyhow::anyhow!("{}: {e}\n{report}", case.display()))?;
+            check_like_run(&c)?;
+            println!("{}: ok ({} s, coupling step {} s)", case.display(), num::fmt(c.end_time - c.start_time), num::fmt(c.coupling.dt));
+            print!("{report}");
+            Ok(true)
         }
-        Command::Fmu { command } => fmu_cmd::run(command),
+        Command::Fmu { command } => fmu_cmd::run(command).map(|()| true),
     }
+}
+
+/// Everything `slosh run` would refuse from the files alone: the tables cover the
+/// run, the whole co-simulation builds (every table read, components, connections,
+/// sub-step names, scheme), the reference reads.
+fn check_like_run(c: &case::Case) -> Result<()> {
+    case::check_tables(c)?;
+    build::cosimulation(c)?;
+    if let Some(r) = &c.reference {
+        reference::RollHistory::load(c, r)?;
+    }
+    Ok(())
 }
 
 /// Reads a preset: a JSON object `{"key.path": value, ...}` of case overrides.

@@ -60,7 +60,37 @@ where
     Ok(())
 }
 
-/// Draws roll angle [deg] against time for several runs and an optional measured record.
+/// A legend entry for a run of `case`: the liquid and its model, and the roll model.
+pub fn run_label(case: &crate::case::Case) -> String {
+    use crate::case::{FluidConfig, LiquidConfig, ResolutionConfig, StructureConfig};
+    let liquid = |l: &LiquidConfig| match l {
+        LiquidConfig::Preset(n) => n.clone(),
+        LiquidConfig::Custom { density, .. } => format!("liquid of {} kg/m3", crate::num::fmt(*density)),
+    };
+    let fluid = match &case.fluid {
+        None => "empty tank".to_string(),
+        Some(FluidConfig::Sph { liquid: l, resolution, .. }) => {
+            let res = match resolution {
+                ResolutionConfig::Dx(d) => format!("dx {} m", crate::num::fmt(*d)),
+                ResolutionConfig::ParticlesAcrossDepth(n) => format!("{} particles across the depth", crate::num::fmt(*n)),
+            };
+            format!("{}, SPH ({res})", liquid(l))
+        }
+        Some(FluidConfig::LinearSloshing { liquid: l, modes, .. }) => format!("{}, linear sloshing ({modes} modes)", liquid(l)),
+        Some(FluidConfig::RigidLiquid { .. }) => "rigid liquid".to_string(),
+        Some(FluidConfig::Table { .. }) => "moment from a table".to_string(),
+    };
+    let structure = match &case.structure {
+        StructureConfig::SphericRoll { .. } => "",
+        StructureConfig::LinearRoll { .. } => ", linear roll",
+        StructureConfig::Prescribed { .. } => ", prescribed roll",
+        StructureConfig::Fmu { .. } => ", roll FMU",
+    };
+    format!("simulated: {fluid}{structure}")
+}
+
+/// Draws roll angle [deg] against time for several runs and an optional measured record
+/// (dashed, on top of the runs, so that it stays visible where they agree).
 pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference: Option<(String, &RollHistory)>) -> Result<()> {
     register_font();
     let t_max = runs.iter().filter_map(|r| r.1.last().copied()).fold(0.0f64, f64::max).max(1e-3);
@@ -84,19 +114,19 @@ pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference
         .y_desc("roll angle phi [deg]")
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
-    if let Some((label, r)) = reference {
-        let pts: Vec<(f64, f64)> = r.t.iter().zip(&r.phi_deg).filter(|(t, _)| **t <= t_max).map(|(t, p)| (*t, *p)).collect();
-        chart
-            .draw_series(LineSeries::new(pts, BLACK.mix(0.6).stroke_width(1)))
-            .map_err(|e| anyhow!("{e}"))?
-            .label(label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    }
     for (k, (name, t, phi)) in runs.iter().enumerate() {
         let c = COLORS[k % COLORS.len()];
         let step = (t.len() / 20000).max(1);
         let pts: Vec<(f64, f64)> = t.iter().zip(phi.iter()).step_by(step).map(|(a, b)| (*a, *b)).collect();
         labelled_line(&mut chart, pts, c, name)?;
+    }
+    if let Some((label, r)) = reference {
+        let pts: Vec<(f64, f64)> = r.t.iter().zip(&r.phi_deg).filter(|(t, _)| **t <= t_max).map(|(t, p)| (*t, *p)).collect();
+        chart
+            .draw_series(DashedLineSeries::new(pts, 6, 4, BLACK.stroke_width(1)))
+            .map_err(|e| anyhow!("{e}"))?
+            .label(label)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     }
     legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))?;

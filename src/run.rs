@@ -3,7 +3,9 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
@@ -38,6 +40,16 @@ pub const COUPLING_COLUMNS: [&str; 3] = ["t_s", "iteration", "residual"];
 /// The folder, inside the output folder, that holds the last checkpoint.
 pub const CHECKPOINT_DIR: &str = "checkpoint";
 
+/// The files and folders a run writes into its output folder (another run's files
+/// are these; anything else in the folder, such as `analysis/` or a sweep's points,
+/// is not a run's and is left alone).
+pub const RUN_FILES: [&str; 8] =
+    ["timeseries.csv", "coupling.csv", "summary.json", "roll.png", "moment.png", CHECKPOINT_DIR, "checkpoint.tmp", "vtk"];
+
+/// Set by the SIGINT/SIGTERM handler of `slosh run`: the run stops after the step it
+/// is in, writes a checkpoint (where the components can) and a summary `interrupted`.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
 /// The outcome of a run, as written to `summary.json`.
 #[derive(Debug)]
 pub struct RunResult {
@@ -45,6 +57,8 @@ pub struct RunResult {
     pub summary: serde_json::Value,
     /// The output folder.
     pub out: PathBuf,
+    /// The run was stopped by SIGINT or SIGTERM.
+    pub interrupted: bool,
 }
 
 /// How to run, beyond the case.
@@ -56,6 +70,11 @@ pub struct RunOptions {
     pub checkpoint_every: Option<f64>,
     /// Stop (with a checkpoint) once this time is reached; resume later.
     pub until: Option<f64>,
+    /// Run past the soft limits of [`crate::limits`].
+    pub force: bool,
+    /// Clear another run's files from the output folder first (otherwise such a
+    /// folder is refused).
+    pub overwrite: bool,
 }
 
 /// Ports read for each row; `None` where the structure lacks the variable.
@@ -99,6 +118,9 @@ struct CheckpointFile {
     components: Vec<String>,
     /// The recorder's state.
     recorder: RecorderState,
+    /// The run this checkpoint belongs to (also in its `summary.json`).
+    #[serde(default)]
+    run_id: String,
 }
 
 /// The run's own state: every sample of the roll (for maxima, RMS and the plot),
@@ -113,12 +135,129 @@ struct RecorderState {
     timeseries_bytes: u64,
     coupling_bytes: u64,
     wall_time_s: f64,
+    /// FNV-1a hashes of the first `timeseries_bytes` / `coupling_bytes` of the CSV
+    /// files: resume appends only to the files this checkpoint was taken beside.
+    #[serde(default)]
+    timeseries_hash: Option<String>,
+    #[serde(default)]
+    coupling_hash: Option<String>,
+}
+
+/// FNV-1a, 64 bits.
+fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x100_0000_01b3);
+    }
+    h
+}
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The hash of the first `len` bytes of a file (None if it is shorter).
+fn prefix_hash(path: &Path, len: u64) -> Result<Option<String>> {
+    use std::io::Read;
+    let f = File::open(path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    if f.metadata()?.len() < len {
+        return Ok(None);
+    }
+    let mut r = std::io::BufReader::new(f).take(len);
+    let mut buf = vec![0u8; 1 << 16];
+    let mut h = FNV_OFFSET;
+    loop {
+        let n = r.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        h = fnv1a(&buf[..n], h);
+    }
+    Ok(Some(format!("{h:016x}")))
+}
+
+/// A new run's id: the case (file text and overrides), the clock and the process.
+fn new_run_id(case: &Case) -> String {
+    let mut h = FNV_OFFSET;
+    if let Some((p, o)) = &case.source {
+        h = fnv1a(std::fs::read(p).unwrap_or_default().as_slice(), h);
+        h = fnv1a(o.join("\n").as_bytes(), h);
+    }
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
+    h = fnv1a(&now.to_le_bytes(), h);
+    h = fnv1a(&std::process::id().to_le_bytes(), h);
+    format!("{h:016x}")
+}
+
+/// Another run's files in `out` (names from [`RUN_FILES`]).
+pub fn run_files_in(out: &Path) -> Vec<String> {
+    RUN_FILES.iter().filter(|n| out.join(n).exists()).map(|n| n.to_string()).collect()
+}
+
+/// Makes `out` a folder for a new run: refuses one that holds another run's files
+/// unless `overwrite`, which removes them first.
+fn claim_folder(out: &Path, overwrite: bool) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        bail!("the output folder `{}` is a file", out.display());
+    }
+    let found = run_files_in(out);
+    // What a run that failed before its first step leaves (its summary alone) is
+    // replaced without asking: there is nothing of it to keep.
+    let failed_at_start = found == ["summary.json"]
+        && std::fs::read_to_string(out.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v["status"] == "failed" && v["steps"] == 0);
+    if !found.is_empty() {
+        if !overwrite && !failed_at_start {
+            bail!(
+                "the output folder `{}` already holds another run's files ({}): pass --overwrite to clear them first, or choose another --out",
+                out.display(),
+                found.join(", ")
+            );
+        }
+        for n in &found {
+            let p = out.join(n);
+            let r = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
+            r.with_context(|| format!("--overwrite: cannot remove `{}`", p.display()))?;
+        }
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder `{}`", out.display()))
+}
+
+/// Checks that the checkpoint belongs to the files beside it before resume appends.
+fn verify_checkpoint_files(out: &Path, cp: &CheckpointFile) -> Result<()> {
+    let why = "it cannot be resumed (start a new run with --overwrite)";
+    if cp.run_id.is_empty() || cp.recorder.timeseries_hash.is_none() {
+        bail!("the checkpoint in `{}` names no run id or file hashes (written by an older slosh): {why}", out.display());
+    }
+    let summary = out.join("summary.json");
+    if let Ok(text) = std::fs::read_to_string(&summary) {
+        let id = serde_json::from_str::<serde_json::Value>(&text).ok().and_then(|v| v["run_id"].as_str().map(str::to_string));
+        if let Some(id) = id {
+            if id != cp.run_id {
+                bail!("`{}` is from run {id}, the checkpoint from run {}: {why}", summary.display(), cp.run_id);
+            }
+        }
+    }
+    let files = [
+        ("timeseries.csv", cp.recorder.timeseries_bytes, &cp.recorder.timeseries_hash),
+        ("coupling.csv", cp.recorder.coupling_bytes, &cp.recorder.coupling_hash),
+    ];
+    for (name, len, want) in files {
+        let Some(want) = want else { continue };
+        let p = out.join(name);
+        match prefix_hash(&p, len)? {
+            None => bail!("`{}` is shorter than at the checkpoint ({len} bytes): {why}", p.display()),
+            Some(h) if &h != want => bail!("`{}` is not the file the checkpoint was taken beside (its first {len} bytes differ): {why}", p.display()),
+            Some(_) => {}
+        }
+    }
+    Ok(())
 }
 
 /// Runs `case`, writing into `out` (created if needed), with the case's checkpoint
 /// interval.
 pub fn run(case: &Case, out: &Path, progress: bool) -> Result<RunResult> {
-    let opts = RunOptions { progress, checkpoint_every: case.output.checkpoint_every, ..Default::default() };
+    // The callers (sweep, identify, benchmark) own their run folders.
+    let opts = RunOptions { progress, checkpoint_every: case.output.checkpoint_every, overwrite: true, ..Default::default() };
     run_with(case, out, &opts)
 }
 
@@ -128,7 +267,7 @@ pub fn run_with(case: &Case, out: &Path, opts: &RunOptions) -> Result<RunResult>
 }
 
 /// Continues the run in `out` from its last checkpoint; `until` may stop it again.
-pub fn resume(out: &Path, progress: bool, until: Option<f64>) -> Result<RunResult> {
+pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool) -> Result<RunResult> {
     let dir = checkpoint_folder(out)?;
     let meta_path = dir.join("master.json");
     let text = std::fs::read_to_string(&meta_path).with_context(|| format!("cannot read checkpoint `{}`", meta_path.display()))?;
@@ -142,13 +281,14 @@ pub fn resume(out: &Path, progress: bool, until: Option<f64>) -> Result<RunResul
         bail!("the case file `{}` changed since the checkpoint was written: it cannot be resumed", cp.case_file.display());
     }
     let case = Case::load_with(&cp.case_file, &cp.overrides)?;
+    verify_checkpoint_files(out, &cp)?;
     let mut components = Vec::with_capacity(cp.components.len());
     for name in &cp.components {
         let p = dir.join(format!("{name}.state"));
         components.push((name.clone(), std::fs::read(&p).with_context(|| format!("cannot read `{}`", p.display()))?));
     }
-    let opts = RunOptions { progress, checkpoint_every: cp.checkpoint_every, until };
-    let restart = (Checkpoint { master: cp.master, components }, cp.recorder);
+    let opts = RunOptions { progress, checkpoint_every: cp.checkpoint_every, until, force, overwrite: false };
+    let restart = (Checkpoint { master: cp.master, components }, cp.recorder, cp.run_id);
     execute(&case, out, &opts, Some(restart))
 }
 
@@ -166,7 +306,15 @@ fn checkpoint_folder(out: &Path) -> Result<PathBuf> {
     bail!("`{}` holds no checkpoint (run with --checkpoint-every or output.checkpoint_every)", out.display())
 }
 
-fn write_checkpoint(out: &Path, sim: &mut CoSimulation, case: &Case, opts: &RunOptions, case_text: &str, recorder: &RecorderState) -> Result<()> {
+fn write_checkpoint(
+    out: &Path,
+    sim: &mut CoSimulation,
+    case: &Case,
+    opts: &RunOptions,
+    case_text: &str,
+    recorder: &RecorderState,
+    run_id: &str,
+) -> Result<()> {
     let cp = sim.checkpoint().context("writing a checkpoint")?;
     let tmp = out.join(format!("{CHECKPOINT_DIR}.tmp"));
     if tmp.exists() {
@@ -186,6 +334,7 @@ fn write_checkpoint(out: &Path, sim: &mut CoSimulation, case: &Case, opts: &RunO
         master: cp.master,
         components: cp.components.iter().map(|(n, _)| n.clone()).collect(),
         recorder: recorder.clone(),
+        run_id: run_id.to_string(),
     };
     std::fs::write(tmp.join("master.json"), serde_json::to_vec(&meta)?)?;
     std::fs::write(tmp.join("complete"), b"")?;
@@ -224,14 +373,72 @@ fn csv_len(w: &mut csv::Writer<BufWriter<File>>) -> Result<u64> {
     Ok(w.get_ref().get_ref().metadata()?.len())
 }
 
-fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoint, RecorderState)>) -> Result<RunResult> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder `{}`", out.display()))?;
+/// Seconds between progress lines when stderr is not a terminal
+/// (`SLOSH_PROGRESS_SECONDS`, 5 by default).
+fn progress_interval() -> f64 {
+    std::env::var("SLOSH_PROGRESS_SECONDS").ok().and_then(|s| s.parse::<f64>().ok()).filter(|s| *s >= 0.0).unwrap_or(5.0)
+}
+
+fn write_summary(out: &Path, summary: &serde_json::Value) -> Result<()> {
+    let summary_path = out.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(summary)? + "\n")
+        .with_context(|| format!("cannot write `{}`", summary_path.display()))
+}
+
+/// The roll history's check of `--until`: a finite time after `from`.
+fn check_until(until: Option<f64>, from: f64) -> Result<()> {
+    if let Some(u) = until {
+        if !u.is_finite() || u <= from {
+            bail!("--until {}: must be a finite time after {} s, where the run starts", crate::num::fmt(u), crate::num::fmt(from));
+        }
+    }
+    Ok(())
+}
+
+fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoint, RecorderState, String)>) -> Result<RunResult> {
+    let resuming = restart.is_some();
+    if !resuming {
+        check_until(opts.until, case.start_time)?;
+    }
+    // What cannot fit is refused before anything is written.
+    crate::limits::estimate(case, opts.until).enforce(opts.force)?;
+    crate::case::check_tables(case)?;
+    if !resuming {
+        claim_folder(out, opts.overwrite)?;
+    }
     let wall = Instant::now();
-    let mut sim = build::cosimulation_in(case, Some(out))?;
-    sim.initialize()?;
+    let run_id = restart.as_ref().map(|r| r.2.clone()).unwrap_or_else(|| new_run_id(case));
+    let (restart, resume_rec) = match restart {
+        Some((cp, rec, _)) => (Some(cp), Some(rec)),
+        None => (None, None),
+    };
+    // A failure from here on (building the components, reading the tables and the
+    // reference, initialising) leaves a summary.json saying so.
+    let started = (|| -> Result<(CoSimulation, Option<RollHistory>)> {
+        let mut sim = build::cosimulation_in(case, Some(out))?;
+        sim.initialize()?;
+        let reference = case.reference.as_ref().map(|r| RollHistory::load(case, r)).transpose()?;
+        Ok((sim, reference))
+    })();
+    let (mut sim, reference) = match started {
+        Ok(x) => x,
+        Err(e) => {
+            let summary = serde_json::json!({
+                "case": case.name,
+                "description": case.description,
+                "run_id": run_id,
+                "status": "failed",
+                "end_time_s": case.start_time,
+                "steps": 0,
+                "error": format!("{e:#}"),
+                "wall_time_s": wall.elapsed().as_secs_f64(),
+            });
+            write_summary(out, &summary)?;
+            return Err(e.context(format!("the run failed before its first step (summary in `{}`)", out.display())));
+        }
+    };
     let implicit = matches!(sim.scheme(), Scheme::Implicit(_));
-    let reference = case.reference.as_ref().map(|r| RollHistory::load(case, r)).transpose()?;
-    let n_steps = ((case.end_time - case.start_time) / case.coupling.dt - 1e-9).ceil() as u64;
+    let n_steps = case.n_steps();
 
     // Checkpoints: every component must serialise; find out before the run starts.
     let every_steps = match opts.checkpoint_every.or(opts.until.map(|_| f64::INFINITY)) {
@@ -246,36 +453,45 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
         }
         None => u64::MAX,
     };
+    // Read always: an interrupted run checkpoints if its components can.
     let case_text = match &case.source {
-        Some((p, _)) if every_steps != u64::MAX || opts.until.is_some() => std::fs::read_to_string(p)?,
+        Some((p, _)) => std::fs::read_to_string(p).unwrap_or_default(),
         _ => String::new(),
     };
 
-    let resume_rec = restart.as_ref().map(|(_, r)| r.clone());
-    if let Some((cp, _)) = &restart {
+    if let Some(cp) = &restart {
         sim.restore_checkpoint(cp).context("restoring the checkpoint")?;
+        check_until(opts.until, sim.time())?;
     }
     let first_step = sim.step_index() + 1;
 
     let ts_path = out.join("timeseries.csv");
     let mut csv = open_csv(&ts_path, &COLUMNS, resume_rec.as_ref().map(|r| r.timeseries_bytes))?;
+    let coupling_path = out.join("coupling.csv");
     let mut coupling_csv = if implicit {
-        Some(open_csv(&out.join("coupling.csv"), &COUPLING_COLUMNS, resume_rec.as_ref().map(|r| r.coupling_bytes))?)
+        Some(open_csv(&coupling_path, &COUPLING_COLUMNS, resume_rec.as_ref().map(|r| r.coupling_bytes))?)
     } else {
         None
     };
     let probes = Probes::new(sim.system());
 
-    let bar = if opts.progress { ProgressBar::new(n_steps) } else { ProgressBar::hidden() };
+    let terminal = std::io::stderr().is_terminal();
+    let bar = if opts.progress && terminal { ProgressBar::new(n_steps) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {msg} [{elapsed_precise} < {eta_precise}]")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    // Without a terminal (a log), a line every few seconds instead of the bar.
+    let line_every = if opts.progress && !terminal { Some(progress_interval()) } else { None };
+    let mut last_line = Instant::now();
+    let t_first = sim.time();
 
     let mut maxima = WindowMaxima::default();
     let (mut sq, mut nsq) = (0.0, 0u64);
-    let mut t_hist = Vec::with_capacity(n_steps as usize + 1);
-    let mut phi_hist = Vec::with_capacity(n_steps as usize + 1);
+    let mut rms_window = (f64::NAN, f64::NAN);
+    // Grown as the run goes (a preallocation of every step aborted on huge counts).
+    let mut t_hist = Vec::new();
+    let mut phi_hist = Vec::new();
     let mut last_flush = Instant::now();
     let mut max_iter = 1usize;
     let mut iter_sum = 0u64;
@@ -289,6 +505,10 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
                 if let Some(p) = r.at(t) {
                     sq += (phi_deg - p).powi(2);
                     nsq += 1;
+                    if rms_window.0.is_nan() {
+                        rms_window.0 = t;
+                    }
+                    rms_window.1 = t;
                 }
             }
         }
@@ -298,7 +518,7 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
     let write_row = |t: f64, v: [f64; 6], iters: usize, res: f64, work: f64, converged: bool, csv: &mut csv::Writer<BufWriter<File>>| -> Result<()> {
         let q = if v[4].is_nan() { 0.0 } else { v[4] };
         let row = [t, v[0], v[1], v[2], v[3], q, iters as f64, res, v[5], work, if converged { 1.0 } else { 0.0 }];
-        csv.write_record(row.iter().map(|x| if x.is_nan() { String::new() } else { format!("{x}") }))?;
+        csv.write_record(row.iter().map(|x| if x.is_nan() { String::new() } else { crate::num::fmt(*x) }))?;
         Ok(())
     };
 
@@ -323,6 +543,8 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
 
     let mut failure: Option<anyhow::Error> = None;
     let mut stopped_early = false;
+    let mut interrupted = false;
+    let mut checkpoint_note: Option<String> = None;
     for step in first_step..=n_steps {
         match sim.step() {
             Ok(rep) => {
@@ -346,12 +568,13 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
                     break;
                 }
                 take(rep.time, v[1].to_degrees(), &mut t_hist, &mut phi_hist);
+                let signalled = INTERRUPTED.load(Ordering::SeqCst) && step < n_steps;
                 if step % case.output.every as u64 == 0 || step == n_steps {
                     write_row(rep.time, v, rep.iterations, rep.residual, rep.interface_work, rep.converged, &mut csv)?;
                 }
                 if let Some(cc) = coupling_csv.as_mut() {
                     for (k, r) in rep.residual_history.iter().enumerate() {
-                        cc.write_record([format!("{}", rep.time), format!("{}", k + 1), format!("{r}")])?;
+                        cc.write_record([crate::num::fmt(rep.time), format!("{}", k + 1), crate::num::fmt(*r)])?;
                     }
                 }
                 if last_flush.elapsed().as_secs_f64() > 0.5 {
@@ -359,22 +582,36 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
                     last_flush = Instant::now();
                 }
                 let stop = opts.until.is_some_and(|u| rep.time >= u - 1e-9 * case.coupling.dt) && step < n_steps;
-                if (step % every_steps == 0 && step < n_steps) || stop {
+                if (step % every_steps == 0 && step < n_steps) || stop || signalled {
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+                    let ts_bytes = csv_len(&mut csv)?;
+                    let cp_bytes = match coupling_csv.as_mut() {
+                        Some(c) => csv_len(c)?,
+                        None => 0,
+                    };
                     let rec = RecorderState {
                         t_hist: bits(&t_hist),
                         phi_hist: bits(&phi_hist),
                         max_iter,
                         iter_sum,
                         nonconverged,
-                        timeseries_bytes: csv_len(&mut csv)?,
-                        coupling_bytes: match coupling_csv.as_mut() {
-                            Some(c) => csv_len(c)?,
-                            None => 0,
-                        },
+                        timeseries_bytes: ts_bytes,
+                        coupling_bytes: cp_bytes,
                         wall_time_s: wall_before + wall.elapsed().as_secs_f64(),
+                        timeseries_hash: prefix_hash(&ts_path, ts_bytes)?,
+                        coupling_hash: if implicit { prefix_hash(&coupling_path, cp_bytes)? } else { None },
                     };
-                    write_checkpoint(out, &mut sim, case, opts, &case_text, &rec)?;
+                    let written = write_checkpoint(out, &mut sim, case, opts, &case_text, &rec, &run_id);
+                    match written {
+                        Ok(()) => {}
+                        // An interrupted run checkpoints where it can; it says so when not.
+                        Err(e) if signalled => checkpoint_note = Some(format!("no checkpoint: {e:#}")),
+                        Err(e) => return Err(e),
+                    }
+                }
+                if signalled {
+                    interrupted = true;
+                    break;
                 }
                 if stop {
                     stopped_early = true;
@@ -389,7 +626,22 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
         if step % 50 == 0 || step == n_steps {
             bar.set_position(step);
             let el = wall.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("t = {:.3} s, {:.2} s/s", sim.time(), (sim.time() - case.start_time) / el));
+            let rate = (sim.time() - t_first) / el;
+            bar.set_message(format!("t = {:.3} s, {:.2} s/s", sim.time(), rate));
+            if let Some(iv) = line_every {
+                if last_line.elapsed().as_secs_f64() >= iv && step < n_steps {
+                    let left = (case.end_time - sim.time()) / rate.max(1e-12);
+                    eprintln!(
+                        "t = {:.3} s of {} s ({:.0}%), {:.3} s/s, ETA {}",
+                        sim.time(),
+                        crate::num::fmt(case.end_time),
+                        100.0 * (sim.time() - case.start_time) / (case.end_time - case.start_time),
+                        rate,
+                        crate::limits::duration(left)
+                    );
+                    last_line = Instant::now();
+                }
+            }
         }
     }
     csv.flush()?;
@@ -402,6 +654,8 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
     let steps_done = t_hist.len().saturating_sub(1);
     let status = if failure.is_some() {
         "failed"
+    } else if interrupted {
+        "interrupted"
     } else if stopped_early {
         "stopped (resume with `slosh run --resume`)"
     } else {
@@ -413,6 +667,7 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
     let mut summary = serde_json::json!({
         "case": case.name,
         "description": case.description,
+        "run_id": run_id,
         "status": status,
         "end_time_s": t_end,
         "coupling": { "scheme": format!("{:?}", case.coupling.scheme), "dt_s": case.coupling.dt,
@@ -426,39 +681,48 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
         "wall_time_s": wall_before + wall.elapsed().as_secs_f64(),
         "fluid": fluid_info(sim.system_mut()),
     });
-    if restart.is_some() {
+    if resuming {
         summary["resumed_at_step"] = serde_json::json!(first_step - 1);
     }
     if let Some(e) = &failure {
         summary["error"] = serde_json::json!(format!("{e:#}"));
     }
+    if interrupted {
+        summary["checkpoint"] = match &checkpoint_note {
+            None => serde_json::json!(true),
+            Some(n) => serde_json::json!(n),
+        };
+    }
     if let (Some(r), Some(cfg)) = (&reference, &case.reference) {
+        let rms = if nsq > 0 { serde_json::json!((sq / nsq as f64).sqrt()) } else { serde_json::Value::Null };
+        let reached_30 = t_end + 1e-9 >= 30.0;
         summary["reference"] = serde_json::json!({
             "column": cfg.column,
-            "rms_error_deg_0_30": if nsq > 0 { serde_json::json!((sq / nsq as f64).sqrt()) } else { serde_json::Value::Null },
+            // Over 0-30 s only when the run got there; `rms_error_deg` names its window.
+            "rms_error_deg_0_30": if reached_30 { rms.clone() } else { serde_json::Value::Null },
+            "rms_error_deg": { "value": rms,
+                               "window_s": if nsq > 0 { serde_json::json!([rms_window.0, rms_window.1]) } else { serde_json::Value::Null } },
             "max_abs_phi_deg": { "0-20": r.max_abs(20.0), "0-30": r.max_abs(30.0), "all": r.max_abs(t_end) },
         });
     }
-    let summary_path = out.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("cannot write `{}`", summary_path.display()))?;
+    write_summary(out, &summary)?;
     if case.output.plot && t_hist.len() > 1 {
         let label = case.reference.as_ref().map(|r| r.label.clone().unwrap_or_else(|| format!("measured ({})", r.column)));
         let refs = reference.as_ref().map(|r| (label.unwrap_or_default(), r));
-        plot::roll(&out.join("roll.png"), &case.name, &[(case.name.as_str(), &t_hist, &phi_hist)], refs)
-            .context("drawing roll.png")?;
+        let name = plot::run_label(case);
+        plot::roll(&out.join("roll.png"), &case.name, &[(name.as_str(), &t_hist, &phi_hist)], refs).context("drawing roll.png")?;
     }
     if case.output.plot && case.fluid.is_some() && t_hist.len() > 1 {
         // From the written time series, so a resumed run draws its whole history.
         let c = crate::common_columns(&ts_path, &["t_s", "q_fluid_nm"])?;
-        moment_plot::moment(&out.join("moment.png"), &format!("{}: moment of the liquid on the tank", case.name), &c[0], &c[1])
-            .context("drawing moment.png")?;
+        let title = format!("{}: moment of the liquid on the tank ({})", case.name, plot::run_label(case));
+        moment_plot::moment(&out.join("moment.png"), &title, &c[0], &c[1]).context("drawing moment.png")?;
     }
     if let Some(e) = failure {
         return Err(e.context(format!("outputs so far are in `{}`", out.display())));
     }
     let _ = std::io::stdout().flush();
-    Ok(RunResult { summary, out: out.to_path_buf() })
+    Ok(RunResult { summary, out: out.to_path_buf(), interrupted })
 }
 
 /// Particle counts of an SPH fluid (null for other fluids).

@@ -152,7 +152,7 @@ fn point_from_summary(value: &str, dir: &Path, s: &serde_json::Value, error: Opt
         dir: dir.to_path_buf(),
         status: if error.is_some() { "failed".into() } else { s["status"].as_str().unwrap_or("completed").to_string() },
         max_abs_phi_deg: [f(&m["0-20"]), f(&m["0-30"]), f(&m["all"])],
-        rms_vs_measured_deg: f(&s["reference"]["rms_error_deg_0_30"]),
+        rms_vs_measured_deg: f(&s["reference"]["rms_error_deg"]["value"]),
         mean_iterations: f(&s["coupling"]["mean_iterations"]),
         interface_work_difference_j: f(&s["interface_work_j"]["difference"]),
         particles: s["fluid"]["particles"].as_u64(),

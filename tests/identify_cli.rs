@@ -130,7 +130,7 @@ fn the_reported_range_raises_the_rms_by_ten_percent() {
     assert!(range > 0.001 && range < 0.1 * k, "range {range} N m at K_df {k}");
     for kk in [k - range, k + range] {
         let run = dir.path().join("run");
-        let o = slosh(&["run", "cases/spheric9_empty.json", "--set", &format!("structure.params.K_df={kk}"), "--out", run.to_str().unwrap(), "--quiet"]);
+        let o = slosh(&["run", "cases/spheric9_empty.json", "--set", &format!("structure.params.K_df={kk}"), "--out", run.to_str().unwrap(), "--quiet", "--overwrite"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let rms = json(&run.join("summary.json"))["reference"]["rms_error_deg_0_30"].as_f64().unwrap();
         assert!((rms / best - 1.1).abs() < 0.02, "K_df {kk}: RMS {rms} against the best {best}");

@@ -1,0 +1,280 @@
+//! What a run will cost, estimated from the case alone (nothing is allocated), and the
+//! limits beyond which a run is refused: `slosh check` prints the estimate, `slosh run`
+//! refuses what cannot fit before it starts.
+//!
+//! Hard limits (refused even with `--force`): a step count beyond 2^53 (checked when
+//! the case is read), more memory than the machine has (RAM and swap). Soft limits
+//! (refused unless `--force`): more memory than is available now, more than
+//! [`SOFT_STEPS`] coupling steps, more than [`SOFT_WALL_S`] of estimated wall time,
+//! more than [`SOFT_OUTPUT_BYTES`] of output.
+
+use anyhow::{bail, Result};
+
+use crate::case::{Case, FluidConfig, StructureConfig};
+use crate::num::{fmt, sig};
+
+/// Soft limit on coupling steps.
+pub const SOFT_STEPS: f64 = 1e8;
+/// Soft limit on the estimated wall time [s] (two days).
+pub const SOFT_WALL_S: f64 = 2.0 * 86400.0;
+/// Soft limit on the output written [bytes].
+pub const SOFT_OUTPUT_BYTES: f64 = 50e9;
+
+/// Wall time of one coupling step of the empty tank (the roll model with two RK4
+/// sub-steps, a CSV row) [s]: `slosh run cases/spheric9_empty.json --set
+/// output.plot=false` does its 31500 steps in 0.45 s here (release build, the 2 cores
+/// shared with other builds).
+pub const COST_COUPLING_STEP_S: f64 = 13e-6;
+/// Wall time per further RK4 sub-step of a roll model [s].
+pub const COST_RK4_SUBSTEP_S: f64 = 2e-6;
+/// Wall time per linear-sloshing mode and coupling step [s]:
+/// `slosh run cases/spheric9_water_linear.json --set output.plot=false` (32 modes,
+/// 15750 steps) takes 0.37 s here, 10 us a step more than the empty tank.
+pub const COST_MODE_STEP_S: f64 = 0.3e-6;
+/// Wall time per fluid particle and SPH step on one thread [s]: `slosh bench` in the
+/// README's table gives 1.2 M fluid particle-steps/s on 1 thread (walls included in
+/// the work), 2.2 M on 2 threads. (On a loaded machine it is 4 times slower.)
+pub const COST_SPH_PARTICLE_STEP_S: f64 = 0.83e-6;
+/// Speed-up of the SPH solver on two or more threads (the same table).
+pub const SPH_TWO_THREAD_SPEEDUP: f64 = 1.8;
+/// Memory per SPH particle, fluid or wall [bytes]: the same table's 19 MiB peak for
+/// 48k particles is 400 bytes each; 1000 leaves room.
+pub const MEMORY_PER_PARTICLE: f64 = 1000.0;
+/// Memory per coupling step [bytes]: the roll history kept for the summary and the
+/// plot (two f64), with room for the vector's growth and a checkpoint's copy as text.
+pub const MEMORY_PER_STEP: f64 = 80.0;
+/// Memory of the program itself [bytes].
+pub const MEMORY_BASE: f64 = 50e6;
+
+/// What a run will cost.
+#[derive(Clone, Debug, Default)]
+pub struct Cost {
+    /// Simulated time [s].
+    pub span_s: f64,
+    /// Coupling steps.
+    pub coupling_steps: f64,
+    /// Fluid and wall particles of an SPH liquid.
+    pub particles: Option<(f64, f64)>,
+    /// SPH steps (estimated from the stability limits at rest), settling included.
+    pub fluid_steps: Option<f64>,
+    /// The SPH step at rest [s].
+    pub fluid_dt: Option<f64>,
+    /// RK4 sub-steps of the roll model.
+    pub structure_substeps: f64,
+    /// Peak memory [bytes].
+    pub memory_bytes: f64,
+    /// Output written [bytes].
+    pub output_bytes: f64,
+    /// Wall time [s].
+    pub wall_s: f64,
+}
+
+/// Memory of this machine from /proc/meminfo [bytes]: (available now, RAM + swap).
+pub fn machine_memory() -> Option<(f64, f64)> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let get = |key: &str| -> Option<f64> {
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        let kb: f64 = line[key.len()..].trim().trim_end_matches("kB").trim().parse().ok()?;
+        Some(kb * 1024.0)
+    };
+    let avail = get("MemAvailable:")?;
+    let total = get("MemTotal:")? + get("SwapTotal:").unwrap_or(0.0);
+    Some((avail + get("SwapFree:").unwrap_or(0.0), total))
+}
+
+/// Particle counts of the SPH lattice, as `fluid::tank` lays it, without building it.
+fn sph_particles(cfg: &slosh_fluid::SphConfig) -> (f64, f64) {
+    let (len, height, dx) = (cfg.tank.length, cfg.tank.height, cfg.dx);
+    let nb = (len / dx).round().max(1.0);
+    let rows = (cfg.fill / dx).round().max(1.0);
+    let ns = (height / dx).round().max(1.0);
+    let layers = (2.0 * cfg.h() / dx - 1e-9).ceil();
+    (nb * rows, layers * (2.0 * nb + 2.0 * ns + 4.0 * layers))
+}
+
+/// Estimates the cost of running `case` to `until` (or its end).
+pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
+    let end = until.map_or(case.end_time, |u| u.min(case.end_time));
+    let span = (end - case.start_time).max(0.0);
+    let dt = case.coupling.dt;
+    let steps = (span / dt).ceil();
+    let sub = |name: &str| case.coupling.substeps.get(name).copied().unwrap_or(1) as f64;
+    let mut c = Cost { span_s: span, coupling_steps: steps, ..Default::default() };
+    let mut wall = steps * COST_COUPLING_STEP_S;
+    let mut memory = MEMORY_BASE + steps * MEMORY_PER_STEP;
+    let every = case.output.every.max(1) as f64;
+    let mut output = (steps / every) * 230.0;
+    let max_substep = match &case.structure {
+        StructureConfig::SphericRoll { max_substep, .. } | StructureConfig::LinearRoll { max_substep, .. } => Some(*max_substep),
+        _ => None,
+    };
+    if let Some(h) = max_substep {
+        let per_step = (dt / (h * sub("structure"))).ceil().max(1.0) * sub("structure");
+        c.structure_substeps = steps * per_step;
+        wall += steps * (per_step - 1.0).max(0.0) * COST_RK4_SUBSTEP_S;
+    }
+    if case.coupling.scheme == crate::case::SchemeName::Implicit {
+        // Typically a few sweeps per step, one coupling.csv row each.
+        wall *= 4.0;
+        output += steps * 4.0 * 40.0;
+    }
+    match &case.fluid {
+        Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, .. }) => {
+            if let Ok(cfg) = f.sph_config() {
+                let (n, w) = sph_particles(&cfg);
+                let h = cfg.h();
+                let nu = cfg.nu + cfg.alpha * h * cfg.c0 / 8.0;
+                let mut fdt = cfg.fixed_dt.unwrap_or(cfg.cfl * h / cfg.c0);
+                if nu > 0.0 {
+                    fdt = fdt.min(0.125 * h * h / nu);
+                }
+                let fsteps = ((span + settling_time) / fdt).ceil();
+                let speedup = if *threads >= 2 { SPH_TWO_THREAD_SPEEDUP } else { 1.0 };
+                wall += fsteps * n * COST_SPH_PARTICLE_STEP_S / speedup;
+                memory += (n + w) * MEMORY_PER_PARTICLE;
+                if let Some(iv) = vtk_interval {
+                    output += (span / iv).floor() * (n + w) * 60.0;
+                }
+                if case.output.checkpoint_every.is_some() || until.is_some() {
+                    output += (n + w) * 100.0 + steps * 40.0;
+                }
+                c.particles = Some((n, w));
+                c.fluid_steps = Some(fsteps);
+                c.fluid_dt = Some(fdt);
+            }
+        }
+        Some(FluidConfig::LinearSloshing { modes, .. }) => {
+            wall += steps * sub("fluid") * *modes as f64 * COST_MODE_STEP_S;
+        }
+        _ => wall += steps * sub("fluid") * COST_RK4_SUBSTEP_S,
+    }
+    c.memory_bytes = memory;
+    c.output_bytes = output;
+    c.wall_s = wall;
+    c
+}
+
+/// Bytes as text with a binary-ish unit.
+pub fn bytes(b: f64) -> String {
+    if !(b < 1e18) {
+        return format!("{} bytes", sig(b, 4));
+    }
+    let units = ["bytes", "kB", "MB", "GB", "TB", "PB"];
+    let mut v = b;
+    let mut k = 0;
+    while v >= 1000.0 && k + 1 < units.len() {
+        v /= 1000.0;
+        k += 1;
+    }
+    if k == 0 {
+        format!("{v:.0} {}", units[k])
+    } else {
+        format!("{v:.1} {}", units[k])
+    }
+}
+
+/// A duration as text.
+pub fn duration(s: f64) -> String {
+    if !(s < 1e9) {
+        format!("{} s", sig(s, 4))
+    } else if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else if s < 172800.0 {
+        format!("{:.1} h", s / 3600.0)
+    } else {
+        format!("{:.1} days", s / 86400.0)
+    }
+}
+
+/// A count as text (four digits and an exponent for huge counts).
+pub fn count(n: f64) -> String {
+    if n < 1e7 {
+        format!("{n:.0}")
+    } else {
+        sig(n, 4)
+    }
+}
+
+impl Cost {
+    /// The estimate as lines of text.
+    pub fn report(&self) -> String {
+        let mut s = format!(
+            "  coupling steps:   {} ({} s)\n",
+            count(self.coupling_steps),
+            fmt(self.span_s)
+        );
+        if self.structure_substeps > 0.0 {
+            s += &format!("  roll sub-steps:   {}\n", count(self.structure_substeps));
+        }
+        if let Some((n, w)) = self.particles {
+            s += &format!("  particles:        {} fluid + {} wall\n", count(n), count(w));
+        }
+        if let (Some(f), Some(dt)) = (self.fluid_steps, self.fluid_dt) {
+            s += &format!("  SPH steps:        {} (about {} s each, at rest)\n", count(f), sig(dt, 4));
+        }
+        s += &format!("  memory:           {} (estimated peak)\n", bytes(self.memory_bytes));
+        s += &format!("  output:           {}\n", bytes(self.output_bytes));
+        s += &format!("  wall time:        {} (estimated from stored per-step costs)\n", duration(self.wall_s));
+        s
+    }
+
+    /// Refuses what cannot fit: hard limits always, soft limits unless `force`.
+    pub fn enforce(&self, force: bool) -> Result<()> {
+        let mem = machine_memory();
+        if let Some((_, total)) = mem {
+            if self.memory_bytes > total {
+                bail!(
+                    "the run needs about {} of memory{}, more than this machine has ({} of RAM and swap): refused",
+                    bytes(self.memory_bytes),
+                    self.what_uses_memory(),
+                    bytes(total)
+                );
+            }
+        }
+        if force {
+            return Ok(());
+        }
+        let soft = |what: String| anyhow::anyhow!("{what}; pass --force to run it anyway");
+        if let Some((avail, _)) = mem {
+            if self.memory_bytes > avail {
+                return Err(soft(format!(
+                    "the run needs about {} of memory{}, more than is available now ({})",
+                    bytes(self.memory_bytes),
+                    self.what_uses_memory(),
+                    bytes(avail)
+                )));
+            }
+        }
+        if self.coupling_steps > SOFT_STEPS {
+            return Err(soft(format!(
+                "the run has {} coupling steps, more than the limit of {}",
+                count(self.coupling_steps),
+                count(SOFT_STEPS)
+            )));
+        }
+        if self.wall_s > SOFT_WALL_S {
+            return Err(soft(format!(
+                "the run would take about {} of wall time, more than the limit of {}",
+                duration(self.wall_s),
+                duration(SOFT_WALL_S)
+            )));
+        }
+        if self.output_bytes > SOFT_OUTPUT_BYTES {
+            return Err(soft(format!(
+                "the run would write about {}, more than the limit of {}",
+                bytes(self.output_bytes),
+                bytes(SOFT_OUTPUT_BYTES)
+            )));
+        }
+        Ok(())
+    }
+
+    fn what_uses_memory(&self) -> String {
+        match self.particles {
+            Some((n, w)) => format!(" ({} particles, {} coupling steps)", count(n + w), count(self.coupling_steps)),
+            None => format!(" ({} coupling steps)", count(self.coupling_steps)),
+        }
+    }
+}

@@ -1,0 +1,301 @@
+//! Issue 12: resource limits, output folders that are never corrupted, interrupts,
+//! `check` catching what `run` refuses, and the messages.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::*;
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), stderr(o));
+}
+
+fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["run", "cases/spheric9_empty.json", "--quiet", "--out", out];
+    v.extend_from_slice(extra);
+    v
+}
+
+/// `end_time` 20 with `dt` 0.3 ended at 20.1 s: such a step is refused by `check` and
+/// `run`, with steps that do divide suggested; a step that divides ends on the end time.
+#[test]
+fn a_step_that_does_not_divide_the_run_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    for cmd in [vec!["check", "cases/spheric9_empty.json"], run_args(o, &[])] {
+        let mut a = cmd.clone();
+        a.extend(["--set", "end_time=20", "--set", "coupling.dt=0.3"]);
+        let r = slosh(&a);
+        assert_fails_with(&r, &["coupling.dt", "does not divide", "20.1", "0.2985"]);
+        assert_eq!(r.status.code(), Some(1));
+    }
+    assert!(!out.exists(), "a refused run writes nothing");
+    ok(&slosh(&run_args(o, &["--set", "end_time=2", "--set", "coupling.dt=0.25"])));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["end_time_s"].as_f64(), Some(2.0));
+    let t = &columns(&out.join("timeseries.csv"), &["t_s"])[0];
+    assert_eq!(t.len(), 9);
+    assert_eq!(*t.last().unwrap(), 2.0);
+}
+
+/// A run that fails while it starts (building or initialising its components, here a
+/// bad value in a column of the mass-motion table that only the model reads) still
+/// writes summary.json `failed`.
+#[test]
+fn a_run_that_fails_at_initialisation_writes_a_summary() {
+    let d = tempfile::tempdir().unwrap();
+    let table = d.path().join("mass.csv");
+    std::fs::write(&table, "t_s,xi_m,dxi_dt_m_s,d2xi_dt2_m_s2\n0,0,0,0\n1,abc,0,0\n2,0,0,0\n").unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    let set = format!("structure.mass_motion.file={}", table.display());
+    let r = slosh(&run_args(o, &["--set", &set, "--set", "end_time=2", "--set", "reference=null"]));
+    assert_fails_with(&r, &["mass.csv", "before its first step"]);
+    assert_eq!(r.status.code(), Some(1));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "failed");
+    assert!(s["error"].as_str().unwrap().contains("mass.csv"), "{s}");
+    assert_eq!(s["steps"], 0);
+    // What it left (its summary alone) does not block the next run.
+    ok(&slosh(&run_args(o, &["--set", "end_time=2"])));
+    assert_eq!(json(&out.join("summary.json"))["status"], "completed");
+}
+
+/// `dt = 1e-9` aborted with a 252 GB allocation; `1e-300` ran forever: both are refused
+/// before anything is written, and `--force` does not pass what the machine cannot hold.
+#[test]
+fn step_counts_that_cannot_fit_are_refused_before_the_run() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    let r = slosh(&run_args(o, &["--set", "coupling.dt=1e-9"]));
+    assert_fails_with(&r, &["3.15e10 coupling steps"]);
+    assert_eq!(r.status.code(), Some(1));
+    let r = slosh(&run_args(o, &["--set", "coupling.dt=1e-9", "--force"]));
+    assert_fails_with(&r, &["memory", "more than this machine has", "refused"]);
+    let r = slosh(&run_args(o, &["--set", "coupling.dt=1e-300"]));
+    assert_fails_with(&r, &["coupling.dt", "1e-300", "more than can be counted"]);
+    let r = slosh(&["check", "cases/spheric9_empty.json", "--set", "coupling.dt=1e-300"]);
+    assert_fails_with(&r, &["more than can be counted"]);
+    assert!(!out.exists(), "a refused run writes nothing");
+}
+
+/// `particles_across_depth = 1e9` built particles past 2.3 GB: `check` refuses it at
+/// once from the counts alone; beyond a soft limit `--force` is the way past.
+#[test]
+fn check_prints_the_cost_and_refuses_what_cannot_fit() {
+    let t = Instant::now();
+    let r = slosh(&["check", "cases/spheric9_water.json", "--set", "fluid.resolution.particles_across_depth=1e9"]);
+    assert_fails_with(&r, &["particles", "memory", "more than this machine has"]);
+    assert!(t.elapsed() < Duration::from_secs(5), "took {:?}", t.elapsed());
+
+    let r = slosh(&["check", "cases/spheric9_water.json"]);
+    ok(&r);
+    let text = String::from_utf8_lossy(&r.stdout);
+    for w in ["ok", "coupling steps:", "particles:", "SPH steps:", "memory:", "output:", "wall time:"] {
+        assert!(text.contains(w), "no {w:?} in {text}");
+    }
+    // Weeks of wall time: a soft limit.
+    let fine = ["check", "cases/spheric9_water.json", "--set", "fluid.resolution.particles_across_depth=200"];
+    assert_fails_with(&slosh(&fine), &["wall time", "--force"]);
+    let mut forced = fine.to_vec();
+    forced.push("--force");
+    ok(&slosh(&forced));
+}
+
+/// The issue's sequence: a run to 12 s, a second run with another step into the same
+/// folder, then resume: the rows were glued and time jumped back. Now the second run is
+/// refused (naming what is there), `--overwrite` clears the folder, and resume finds no
+/// stale checkpoint.
+#[test]
+fn a_folder_with_another_runs_files_is_refused_or_cleared() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("R");
+    let o = out.to_str().unwrap();
+    ok(&slosh(&run_args(o, &["--until", "12"])));
+    assert!(out.join("checkpoint").is_dir());
+    std::fs::create_dir_all(out.join("analysis")).unwrap();
+    let r = slosh(&run_args(o, &["--set", "coupling.dt=0.0015"]));
+    assert_fails_with(&r, &["already holds another run's files", "timeseries.csv", "summary.json", "checkpoint", "--overwrite"]);
+    ok(&slosh(&run_args(o, &["--set", "coupling.dt=0.0015", "--set", "end_time=3", "--overwrite"])));
+    assert!(!out.join("checkpoint").exists(), "the old checkpoint is cleared");
+    assert!(out.join("analysis").is_dir(), "what is not a run's file stays");
+    let r = slosh(&["run", "--resume", o, "--quiet"]);
+    assert_fails_with(&r, &["holds no checkpoint"]);
+    let t = &columns(&out.join("timeseries.csv"), &["t_s"])[0];
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    assert_eq!(*t.last().unwrap(), 3.0);
+}
+
+/// Resume appends only to the files the checkpoint was taken beside.
+#[test]
+fn resume_verifies_the_files_beside_the_checkpoint() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    ok(&slosh(&run_args(a.to_str().unwrap(), &["--until", "1", "--set", "end_time=2"])));
+    ok(&slosh(&run_args(b.to_str().unwrap(), &["--until", "1", "--set", "end_time=2", "--set", "coupling.dt=0.002"])));
+    let sa = json(&a.join("summary.json"));
+    let id = sa["run_id"].as_str().unwrap();
+    assert_eq!(id.len(), 16);
+    assert_ne!(Some(id), json(&b.join("summary.json"))["run_id"].as_str());
+    // Another run's time series beside a's checkpoint.
+    std::fs::copy(b.join("timeseries.csv"), a.join("timeseries.csv")).unwrap();
+    let r = slosh(&["run", "--resume", a.to_str().unwrap(), "--quiet"]);
+    assert_fails_with(&r, &["timeseries.csv", "cannot be resumed"]);
+    // Another run's summary beside b's checkpoint.
+    std::fs::copy(a.join("summary.json"), b.join("summary.json")).unwrap();
+    let r = slosh(&["run", "--resume", b.to_str().unwrap(), "--quiet"]);
+    assert_fails_with(&r, &["summary.json", "is from run"]);
+}
+
+fn sigterm(pid: u32) {
+    let s = std::process::Command::new("kill").args(["-TERM", &pid.to_string()]).status().unwrap();
+    assert!(s.success());
+}
+
+/// SIGTERM (and Ctrl-C) stop a run with summary.json `interrupted` at the time reached
+/// and a checkpoint; resume completes it to the same figures as an uninterrupted run.
+#[test]
+fn an_interrupted_run_writes_its_summary_and_resumes() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let whole = d.path().join("whole");
+    // 400000 steps: a few seconds of wall time.
+    let set = ["--set", "coupling.dt=2e-5", "--set", "end_time=8", "--set", "output.every=500"];
+    let mut args = run_args(out.to_str().unwrap(), &set);
+    args.retain(|a| *a != "--quiet");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(&args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run is stepping (its first rows are flushed).
+    let ts = out.join("timeseries.csv");
+    let t0 = Instant::now();
+    while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 2000 && t0.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    sigterm(child.id());
+    let r = child.wait_with_output().unwrap();
+    assert_eq!(r.status.code(), Some(130), "{}", stderr(&r));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    let t_stop = s["end_time_s"].as_f64().unwrap();
+    assert!(t_stop > 0.0 && t_stop < 8.0, "{t_stop}");
+    assert_eq!(s["checkpoint"], true);
+    assert!(out.join("checkpoint/master.json").is_file());
+    assert!(stderr(&r).contains("--resume"), "{}", stderr(&r));
+
+    ok(&slosh(&["run", "--resume", out.to_str().unwrap(), "--quiet"]));
+    ok(&slosh(&run_args(whole.to_str().unwrap(), &set)));
+    let (s1, s2) = (json(&out.join("summary.json")), json(&whole.join("summary.json")));
+    assert_eq!(s1["status"], "completed");
+    assert_eq!(s1["max_abs_phi_deg"], s2["max_abs_phi_deg"]);
+    assert_eq!(s1["reference"]["rms_error_deg"], s2["reference"]["rms_error_deg"]);
+    assert_eq!(std::fs::read(&ts).unwrap(), std::fs::read(whole.join("timeseries.csv")).unwrap());
+}
+
+/// A mass-motion table shorter than the run is refused (it was held at its last
+/// value), by `check` and `run`; `"beyond_end": "hold"` says it is meant.
+#[test]
+fn a_table_shorter_than_the_run_is_refused_unless_held() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    let long = ["--set", "end_time=40"];
+    let mut c = vec!["check", "cases/spheric9_empty.json"];
+    c.extend(long);
+    assert_fails_with(&slosh(&c), &["structure.mass_motion.file", "31.524", "beyond_end"]);
+    assert_fails_with(&slosh(&run_args(o, &long)), &["structure.mass_motion.file", "beyond_end"]);
+    assert!(!out.exists());
+    c.extend(["--set", "structure.mass_motion.beyond_end=hold"]);
+    ok(&slosh(&c));
+    ok(&slosh(&run_args(o, &["--set", "end_time=40", "--set", "structure.mass_motion.beyond_end=hold", "--until", "0.5"])));
+}
+
+/// The RMS of a run that ended at 12 s is not the 0-30 s RMS: that one is null and
+/// `rms_error_deg` names the window used.
+#[test]
+fn the_rms_names_its_window() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    ok(&slosh(&run_args(out.to_str().unwrap(), &["--until", "12"])));
+    let s = json(&out.join("summary.json"));
+    assert!(s["reference"]["rms_error_deg_0_30"].is_null(), "{s}");
+    let w = &s["reference"]["rms_error_deg"]["window_s"];
+    assert_eq!(w[0].as_f64(), Some(0.0));
+    assert!((w[1].as_f64().unwrap() - 12.0).abs() < 1e-9, "{w}");
+    assert!(s["reference"]["rms_error_deg"]["value"].as_f64().unwrap() > 0.0);
+}
+
+/// `--until 0`, `-5` and `nan` were accepted silently.
+#[test]
+fn a_bad_until_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    for u in ["0", "-5", "nan", "inf"] {
+        let r = slosh(&run_args(o, &[&format!("--until={u}")]));
+        assert_fails_with(&r, &["--until", "must be a finite time after 0 s"]);
+    }
+    assert!(!out.exists());
+    ok(&slosh(&run_args(o, &["--until", "1", "--set", "end_time=3"])));
+    let r = slosh(&["run", "--resume", o, "--until", "0.5", "--quiet"]);
+    assert_fails_with(&r, &["--until", "after 1 s"]);
+}
+
+/// What `run` refuses from the files alone, `check` refuses: a missing reference
+/// column, an unknown sub-step key.
+#[test]
+fn check_refuses_what_run_would() {
+    let r = slosh(&["check", "cases/spheric9_empty.json", "--set", "reference.column=roll_nowhere_deg"]);
+    assert_fails_with(&r, &["roll_nowhere_deg"]);
+    let r = slosh(&["check", "cases/spheric9_water_linear.json", "--set", "coupling.substeps.fluidd=2"]);
+    assert_fails_with(&r, &["coupling.substeps.fluidd"]);
+}
+
+/// Numbers are written as the shortest text that reads back exactly, with an
+/// exponent where that is shorter: no 300-digit decimals, no runs of zeros.
+#[test]
+fn numbers_are_short_and_exact() {
+    let r = slosh(&["check", "cases/spheric9_empty.json", "--set", "end_time=1e300"]);
+    let e = stderr(&r);
+    assert!(e.contains("1e300") && !e.contains("0000000000"), "{e}");
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    ok(&slosh(&run_args(out.to_str().unwrap(), &["--until", "2"])));
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    for field in text.lines().skip(1).flat_map(|l| l.split(',')) {
+        // At most 17 digits, a sign, a point and an exponent; no long runs of leading zeros.
+        assert!(field.len() <= 24 && !field.trim_start_matches('-').starts_with("0.00000"), "{field}");
+        if !field.is_empty() {
+            field.parse::<f64>().unwrap();
+        }
+    }
+}
+
+/// Without a terminal, a progress line (time, rate, ETA) every few seconds.
+#[test]
+fn progress_lines_go_to_a_log() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(["run", "cases/spheric9_empty.json", "--until", "3", "--out", out.to_str().unwrap()])
+        .env("SLOSH_PROGRESS_SECONDS", "0")
+        .current_dir(root())
+        .output()
+        .unwrap();
+    ok(&r);
+    let e = stderr(&r);
+    let lines: Vec<&str> = e.lines().filter(|l| l.starts_with("t = ") && l.contains("s/s, ETA")).collect();
+    assert!(lines.len() > 5, "{e}");
+    assert!(lines[0].contains("of 31.5 s"), "{}", lines[0]);
+}
