@@ -132,3 +132,18 @@ pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference
     root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::run_label;
+    use crate::case::Case;
+
+    /// Legend entries say the liquid and its model, not just the case name.
+    #[test]
+    fn legend_entries_name_the_liquid_and_the_model() {
+        let label = |f: &str| run_label(&Case::load_with(std::path::Path::new(f), &[]).unwrap());
+        assert_eq!(label("cases/spheric9_water_linear.json"), "simulated: water, linear sloshing (32 modes)");
+        assert_eq!(label("cases/spheric9_water.json"), "simulated: water, SPH (12 particles across the depth)");
+        assert_eq!(label("cases/spheric9_empty.json"), "simulated: empty tank");
+    }
+}
