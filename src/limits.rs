@@ -31,12 +31,14 @@ pub const COST_RK4_SUBSTEP_S: f64 = 2e-6;
 /// `slosh run cases/spheric9_water_linear.json --set output.plot=false` (32 modes,
 /// 15750 steps) takes 0.37 s here, 10 us a step more than the empty tank.
 pub const COST_MODE_STEP_S: f64 = 0.3e-6;
-/// Wall time per fluid particle and SPH step on one thread [s]: `slosh bench` in the
-/// README's table gives 1.2 M fluid particle-steps/s on 1 thread (walls included in
-/// the work), 2.2 M on 2 threads. (On a loaded machine it is 4 times slower.)
-pub const COST_SPH_PARTICLE_STEP_S: f64 = 0.83e-6;
-/// Speed-up of the SPH solver on two or more threads (the same table).
-pub const SPH_TWO_THREAD_SPEEDUP: f64 = 1.8;
+/// Wall time per SPH particle (fluid and wall) and SPH step on one thread [s]: the
+/// `slosh bench` row of ~2.5k fluid particles in the README (2512 fluid + 2024 wall
+/// particles, 2.113 ms a step on 1 thread, 1.325 ms on 2). The water benchmark at 12
+/// particles across the depth (2932 particles, about 209k SPH steps) took 247 s on 2
+/// threads, where this estimate gives 180 s. (On a loaded machine it is 4 times slower.)
+pub const COST_SPH_PARTICLE_STEP_S: f64 = 0.47e-6;
+/// Speed-up of the SPH solver on two or more threads (the same row).
+pub const SPH_TWO_THREAD_SPEEDUP: f64 = 1.6;
 /// Memory per SPH particle, fluid or wall [bytes]: the same table's 19 MiB peak for
 /// 48k particles is 400 bytes each; 1000 leaves room.
 pub const MEMORY_PER_PARTICLE: f64 = 1000.0;
@@ -130,7 +132,7 @@ pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
                 }
                 let fsteps = ((span + settling_time) / fdt).ceil();
                 let speedup = if *threads >= 2 { SPH_TWO_THREAD_SPEEDUP } else { 1.0 };
-                wall += fsteps * n * COST_SPH_PARTICLE_STEP_S / speedup;
+                wall += fsteps * (n + w) * COST_SPH_PARTICLE_STEP_S / speedup;
                 memory += (n + w) * MEMORY_PER_PARTICLE;
                 if let Some(iv) = vtk_interval {
                     output += (span / iv).floor() * (n + w) * 60.0;
