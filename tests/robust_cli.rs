@@ -203,6 +203,34 @@ fn an_interrupted_run_writes_its_summary_and_resumes() {
     assert_eq!(std::fs::read(&ts).unwrap(), std::fs::read(whole.join("timeseries.csv")).unwrap());
 }
 
+/// Ctrl-C (SIGINT) does the same as SIGTERM.
+#[test]
+fn ctrl_c_stops_a_run_with_an_interrupted_summary() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let args = run_args(out.to_str().unwrap(), &["--set", "coupling.dt=2e-5", "--set", "end_time=8", "--set", "output.every=500"]);
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(&args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ts = out.join("timeseries.csv");
+    let t0 = Instant::now();
+    while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 2000 && t0.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let s = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(s.success());
+    let r = child.wait_with_output().unwrap();
+    assert_eq!(r.status.code(), Some(130), "{}", stderr(&r));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    let t = &columns(&ts, &["t_s"])[0];
+    assert!(t.windows(2).all(|w| w[1] > w[0]) && *t.last().unwrap() <= s["end_time_s"].as_f64().unwrap());
+}
+
 /// A mass-motion table shorter than the run is refused (it was held at its last
 /// value), by `check` and `run`; `"beyond_end": "hold"` says it is meant.
 #[test]
