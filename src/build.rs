@@ -19,7 +19,7 @@ pub const FLUID: &str = "fluid";
 /// Builds the mass-motion law of a case.
 pub fn mass_motion(case: &Case, cfg: &MassMotionConfig) -> Result<Arc<dyn MassMotion>> {
     Ok(match cfg {
-        MassMotionConfig::Table { file, columns } => {
+        MassMotionConfig::Table { file, columns, .. } => {
             let cols = match columns {
                 Some(c) => TableColumns { t: c.t.clone(), xi: c.xi.clone(), xi_dot: c.xi_dot.clone(), xi_ddot: c.xi_ddot.clone() },
                 None => TableColumns::default(),
@@ -96,7 +96,7 @@ pub fn prescribed_motion(case: &Case, cfg: &PrescribedConfig) -> Result<Prescrib
             phase: phase_deg.to_radians(),
             ramp: *ramp,
         },
-        PrescribedConfig::Table { file, time_column, column, half_window } => {
+        PrescribedConfig::Table { file, time_column, column, half_window, .. } => {
             let path = case.resolve(file);
             let mut data = slosh_structure::read_csv_columns(&path, &[time_column, column]).context("structure.motion")?;
             let phi: Vec<f64> = data.pop().unwrap_or_default().iter().map(|d| d.to_radians()).collect();
@@ -142,7 +142,7 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
     Ok(match &case.fluid {
         None => None,
         Some(FluidConfig::Sph { .. }) => fluid_in(case, None)?,
-        Some(FluidConfig::Table { file, time_column, column }) => {
+        Some(FluidConfig::Table { file, time_column, column, .. }) => {
             let mut data = slosh_structure::read_csv_columns(&case.resolve(file), &[time_column, column]).context("fluid")?;
             let q = data.pop().unwrap_or_default();
             let t = data.pop().unwrap_or_default();
