@@ -1,6 +1,6 @@
 //! The standard 2D tank solver assembled from the default parts.
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 use crate::adami2012::Adami2012;
 use crate::depth_friction::{coefficients, first_sloshing_frequency, DepthFriction};
@@ -11,7 +11,8 @@ use crate::particles::Particles;
 use crate::solver::{Kinematics, Parts, Settings, Solver};
 use crate::symplectic::Symplectic;
 use crate::tait::Tait;
-use crate::tank::{channel_walls, fill_column, wall_particles, Tank};
+use crate::sph_liquid::TankSphD;
+use crate::tank::{box_wall_particles, channel_walls, fill_box, fill_column, wall_particles, Tank};
 use crate::wendland_c2::WendlandC2;
 use crate::eos::EquationOfState;
 
@@ -117,6 +118,29 @@ pub fn laplacian_lattice_moment(h: f64, dx: f64) -> f64 {
         }
     }
     -0.5 * s
+}
+
+/// The 3D twin of [`laplacian_lattice_moment`]: the weight of the Morris Laplacian over
+/// a cubic lattice of spacing `dx` with the 3D Wendland C2 kernel (1 in the continuum
+/// limit in any dimension, as `sum_j V_j F(r_j) r_j^2 = -D` and the lattice's isotropy
+/// gives `-1/D` of it to each axis).
+pub fn laplacian_lattice_moment_3d(h: f64, dx: f64) -> f64 {
+    use crate::kernel::Kernel;
+    let k = WendlandC2::<3>::new(h);
+    let n = (k.support() / dx).ceil() as i64 + 1;
+    let mut s = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for l in -n..=n {
+                let r2 = ((i * i + j * j + l * l) as f64) * dx * dx;
+                if r2 == 0.0 || r2 >= k.support() * k.support() {
+                    continue;
+                }
+                s += dx * dx * dx * k.grad_factor(r2.sqrt()) * r2 * r2 / (r2 + 0.01 * h * h);
+            }
+        }
+    }
+    -0.5 * s * 2.0 / 3.0
 }
 
 fn bad(field: &str, value: f64, reason: &str) -> FluidError {
@@ -252,9 +276,82 @@ impl SphConfig {
             period: if self.periodic_x { self.tank.length } else { 0.0 },
             extra_body: self.extra_body,
             depth_friction: self.depth_friction_coefficients(),
+            reach: f64::INFINITY,
         };
         let fluid = Particles::<2>::new(x, rho, mass);
         let wx: Vec<Vector2<f64>> = wx;
+        Solver::new(parts, set, fluid, wx, wv, kin)
+    }
+
+    /// Checks what the 3D tank cannot have on top of [`Self::validate`]: the front and
+    /// back walls are real, so the 2D depth-friction model is refused, as are the
+    /// periodic channel and the column fill (2D set-ups); `reach` must hold the fill.
+    pub fn validate_3d(&self, reach: Option<f64>) -> Result<(), FluidError> {
+        self.validate()?;
+        if self.depth_friction.enabled {
+            return Err(bad("depth_friction.enabled", 1.0, "is a 2D model of the front and back walls; in 3D the walls are real"));
+        }
+        if self.periodic_x {
+            return Err(bad("periodic_x", 1.0, "is a 2D set-up"));
+        }
+        if let Some(w) = self.fill_width {
+            return Err(bad("fill_width", w, "is a 2D set-up"));
+        }
+        let across = self.depth / self.dx;
+        if across < 2.0 - 1e-9 {
+            return Err(bad("dx", self.dx, &format!("gives {across:.1} particles across the tank's depth; at least 2 are needed in 3D")));
+        }
+        if let Some(r) = reach {
+            let top = self.fill + 0.5 * self.tank.length * self.phi_fill.abs().tan();
+            if !(r.is_finite() && r > top) {
+                return Err(bad("wall_reach", r, &format!("must be above the initial liquid ({top:.4} m above the bottom)")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Builds the 3D solver: the tank a closed box with front and back walls at
+    /// `z = -depth/2` and `z = depth/2`, the liquid the 2D fill repeated across the
+    /// depth (hydrostatic density, mass from the exact volume `length fill depth`), wall
+    /// particles of ceil(2h/dx) layers on all six faces (lid included), or, with
+    /// `reach = Some(r)`, only below `r` plus the kernel support above the bottom
+    /// ([`box_wall_particles`]; the liquid is then held below `r`). The roll is about the
+    /// z axis through O; gravity and the frame forces act in the x-y plane; there is no
+    /// depth-friction term.
+    pub fn build_3d(&self, kin: Kinematics, reach: Option<f64>) -> Result<TankSphD<3>, FluidError> {
+        self.validate_3d(reach)?;
+        let h = self.h();
+        let eos = Tait::new(self.rho0, self.c0);
+        let (x, depth) = fill_box(&self.tank, self.depth, self.dx, self.fill, self.phi_fill);
+        let rho: Vec<f64> = depth.iter().map(|d| eos.density(self.rho0 * self.gravity * d)).collect();
+        let mass = self.rho0 * self.tank.length * self.fill * self.depth / x.len() as f64;
+        let layers = (2.0 * h / self.dx - 1e-9).ceil() as usize;
+        let kernel = WendlandC2::<3>::new(h);
+        use crate::kernel::Kernel;
+        let (wx, wv) = box_wall_particles(&self.tank, self.depth, self.dx, layers, reach.map(|r| (r, kernel.support())));
+        let parts = Parts {
+            kernel,
+            eos,
+            diffusion: Fourtakas2019::new(self.delta, h, self.c0, self.rho0),
+            viscosity: Morris1997::new(self.nu / laplacian_lattice_moment_3d(h, self.dx), h, self.alpha, self.c0),
+            wall: Adami2012,
+            integrator: Symplectic,
+        };
+        let set = Settings {
+            tank: self.tank,
+            dx: self.dx,
+            gravity: self.gravity,
+            depth: self.depth,
+            cfl: self.cfl,
+            skin: self.skin_ratio * 2.0 * h,
+            fixed_dt: self.fixed_dt,
+            period: 0.0,
+            extra_body: self.extra_body,
+            depth_friction: [0.0, 0.0],
+            reach: reach.unwrap_or(f64::INFINITY),
+        };
+        let fluid = Particles::<3>::new(x, rho, mass);
+        let wx: Vec<Vector3<f64>> = wx;
         Solver::new(parts, set, fluid, wx, wv, kin)
     }
 }

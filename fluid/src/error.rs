@@ -14,6 +14,18 @@ pub enum FluidError {
         /// Why it is rejected.
         reason: String,
     },
+    /// A fluid particle rose above the height up to which the wall particles were kept.
+    #[error("at t = {time} s fluid particle {index} rose to {height:.4} m above the bottom, above the walls' reach of {reach} m (the wall particles beyond it were left out; raise `fluid.wall_reach` or remove it)")]
+    ReachExceeded {
+        /// Time \[s\].
+        time: f64,
+        /// Index of the particle (in the current order).
+        index: usize,
+        /// Its height above the bottom \[m\].
+        height: f64,
+        /// The reach \[m\].
+        reach: f64,
+    },
     /// A fluid particle left the tank.
     #[error("at t = {time} s fluid particle {index} left the tank (at x = {x:.4} m, y = {y:.4} m)")]
     ParticleEscaped {

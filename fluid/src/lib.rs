@@ -1,7 +1,8 @@
 //! A weakly-compressible SPH solver for a liquid in a rolling tank.
 //!
 //! Written dimension-generic (`const D: usize` over nalgebra's `SVector<f64, D>`);
-//! the tank set-up ([`SphConfig`]) is 2D. Each physics part sits behind its own trait
+//! the tank set-up ([`SphConfig`]) builds the 2D tank ([`SphConfig::build`]) or the 3D box
+//! with real front and back walls ([`SphConfig::build_3d`]). Each physics part sits behind its own trait
 //! with one implementation per file, named after the method:
 //!
 //! | role | trait | implementation |
@@ -47,7 +48,7 @@ mod wall;
 mod wendland_c2;
 
 pub use adami2012::Adami2012;
-pub use config::{laplacian_lattice_moment, SphConfig, TankSph};
+pub use config::{laplacian_lattice_moment, laplacian_lattice_moment_3d, SphConfig, TankSph};
 pub use density_diffusion::DensityDiffusion;
 pub use eos::EquationOfState;
 pub use error::FluidError;
@@ -65,6 +66,6 @@ pub use symplectic::Symplectic;
 pub use tait::Tait;
 pub use tank::Tank;
 pub use viscosity::Viscosity;
-pub use vtk::write_vtk;
+pub use vtk::{write_pvd, write_vtk, write_vtp, PointField};
 pub use wall::{WallBoundary, WallState, WallSums};
 pub use wendland_c2::WendlandC2;

@@ -59,7 +59,9 @@ pub struct Settings {
     pub dx: f64,
     /// Gravity [m/s^2].
     pub gravity: f64,
-    /// Out-of-plane depth multiplying 2D moments, masses and energies \[m\].
+    /// The tank's depth \[m\]: in 2D the out-of-plane depth multiplying moments, masses
+    /// and energies; in 3D the distance between the front and back walls, at
+    /// `z = -depth/2` and `z = depth/2` (the moments are then the liquid's own).
     pub depth: f64,
     /// Courant number of the acoustic limit `dt <= cfl h / (c0 + v_max)`.
     pub cfl: f64,
@@ -75,6 +77,10 @@ pub struct Settings {
     /// Front/back wall friction `[lambda_d, lambda_m]`: damping rate [1/s] and added-mass
     /// fraction of the depth-averaged model ([`crate::depth_friction`]); zeros = off.
     pub depth_friction: [f64; 2],
+    /// Height above the bottom that the liquid must stay below \[m\], because the wall
+    /// particles beyond it were left out ([`crate::tank::box_wall_particles`]); a particle
+    /// above it stops the run with [`FluidError::ReachExceeded`]. Infinite = every wall.
+    pub reach: f64,
 }
 
 /// Counters of the work done.
@@ -243,7 +249,9 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
             },
         );
         let q2d: f64 = self.qpart.iter().sum();
-        self.q_evals.push(q2d * self.set.depth);
+        // In 2D the sum is per metre of depth; in 3D it is the moment itself.
+        let scale = if D == 2 { self.set.depth } else { 1.0 };
+        self.q_evals.push(q2d * scale);
         self.evaluations += 1;
         Ok(())
     }
@@ -487,8 +495,11 @@ where
             if !r.is_finite() {
                 return Err(FluidError::NonFinite { time: self.t, quantity: "density", index: i });
             }
-            if !tank.contains(x[0], x[1], tol) {
+            if !tank.contains(x[0], x[1], tol) || (D == 3 && x[D - 1].abs() > 0.5 * self.ctx.set.depth + tol) {
                 return Err(self.escaped(i));
+            }
+            if x[1] > tank.bottom + self.ctx.set.reach {
+                return Err(FluidError::ReachExceeded { time: self.t, index: i, height: x[1] - tank.bottom, reach: self.ctx.set.reach });
             }
         }
         if !self.q.is_finite() {
@@ -586,6 +597,24 @@ where
     pub fn wall_positions(&self) -> &[SVector<f64, D>] {
         &self.ctx.walls_x
     }
+    /// Wall particle volumes (per metre of depth in 2D) \[m^D\].
+    pub fn wall_volumes(&self) -> &[f64] {
+        &self.ctx.walls_vol
+    }
+    /// Bytes held by the solver's arrays (particles, rates, the integrator's copy,
+    /// pressures, neighbour lists, wall particles and their states), by capacity.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let v = size_of::<SVector<f64, D>>();
+        let n = self.fluid.len();
+        // x, v, rho in the particles and in the integrator's scratch; a, drho; x_build;
+        // pressure and the per-particle moment.
+        let fluid = 2 * n * (2 * v + 8) + n * (v + 8) + self.x_build.capacity() * v + (self.ctx.p.capacity() + self.ctx.qpart.capacity()) * 8;
+        let lists = [&self.ctx.ff, &self.ctx.fw, &self.ctx.wf].iter().map(|l| (l.offset.capacity() + l.index.capacity()) * 4).sum::<usize>();
+        let walls = self.ctx.walls_x.capacity() * v + self.ctx.walls_vol.capacity() * 8 + self.ctx.wall_state.capacity() * size_of::<WallState<D>>();
+        let cells = (self.wall_cells.start.capacity() + self.wall_cells.cells.capacity()) * 4;
+        fluid + lists + walls + cells
+    }
     /// Wall particle states of the last evaluation.
     pub fn wall_states(&self) -> &[WallState<D>] {
         &self.ctx.wall_state
@@ -650,7 +679,8 @@ where
             let va = v + ez_cross(x) * k[1];
             e += 0.5 * va.norm_squared() + g * (x[0] * s + x[1] * c);
         }
-        e * self.fluid.mass() * self.ctx.set.depth
+        let scale = if D == 2 { self.ctx.set.depth } else { 1.0 };
+        e * self.fluid.mass() * scale
     }
 
     /// A copy of the complete state.

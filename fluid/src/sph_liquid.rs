@@ -21,7 +21,7 @@ use crate::morris1997::Morris1997;
 use crate::solver::{Solver, SolverState};
 use crate::symplectic::Symplectic;
 use crate::tait::Tait;
-use crate::vtk::write_vtk;
+use crate::vtk::{write_pvd, write_vtp, PointField};
 use crate::wendland_c2::WendlandC2;
 
 /// The default solver in `D` dimensions: Wendland C2, Tait, Fourtakas et al. (2019)
@@ -47,6 +47,8 @@ pub struct SphLiquid<const D: usize> {
     snapshots: Option<Snapshots>,
     next_snapshot: f64,
     snapshot_index: usize,
+    /// Times of the snapshots written, for the `.pvd` collection.
+    snapshot_times: Vec<f64>,
 }
 
 /// The saved state of an [`SphLiquid`]: the solver's and the snapshot clock's.
@@ -75,7 +77,7 @@ impl<const D: usize> SphLiquid<D> {
             .num_threads(threads.max(1))
             .build()
             .map_err(|e| FluidError::Invalid(format!("cannot start {threads} solver threads: {e}")))?;
-        Ok(Self { solver, pool: Arc::new(pool), settle, settled: settle <= 0.0, snapshots, next_snapshot: f64::INFINITY, snapshot_index: 0 })
+        Ok(Self { solver, pool: Arc::new(pool), settle, settled: settle <= 0.0, snapshots, next_snapshot: f64::INFINITY, snapshot_index: 0, snapshot_times: Vec::new() })
     }
 
     /// The solver.
@@ -83,16 +85,34 @@ impl<const D: usize> SphLiquid<D> {
         &self.solver
     }
 
-    /// Writes a snapshot now (`sph_NNNNN.vtk` in the snapshot folder), if snapshots are on.
+    /// Writes a snapshot now, if snapshots are on: the particles as `sph_NNNNN.vtp`
+    /// (VTK XML poly data, binary; pressure, density, velocity), the wall particles once
+    /// as `walls.vtp` (volume), and the collection `sph.pvd` of every snapshot so far
+    /// with its time, the walls as a second part, so that ParaView opens `sph.pvd` as an
+    /// animated series in the tank frame.
     pub fn write_snapshot(&mut self) -> Result<(), FluidError> {
         let Some(s) = &self.snapshots else { return Ok(()) };
         std::fs::create_dir_all(&s.dir).map_err(|source| FluidError::Io { path: s.dir.clone(), source })?;
-        let path = s.dir.join(format!("sph_{:05}.vtk", self.snapshot_index));
+        let (t, phi) = (self.solver.time(), self.solver.kinematics().at(self.solver.time())[0]);
+        let walls = s.dir.join("walls.vtp");
+        if !walls.is_file() {
+            let w = self.solver.wall_positions();
+            let vol = self.solver.wall_volumes();
+            write_vtp(&walls, t, phi, w, &[PointField::Scalar("volume", vol)])?;
+        }
+        let name = format!("sph_{:05}.vtp", self.snapshot_index);
         let p = self.solver.particles();
-        let phi = self.solver.kinematics().at(self.solver.time())[0];
-        write_vtk(&path, self.solver.time(), phi, p.x(), p.v(), p.rho(), self.solver.pressures())?;
+        let fields = [
+            PointField::Scalar("pressure", self.solver.pressures()),
+            PointField::Scalar("density", p.rho()),
+            PointField::Vector("velocity", p.v()),
+        ];
+        write_vtp(&s.dir.join(&name), t, phi, p.x(), &fields)?;
+        self.snapshot_times.truncate(self.snapshot_index);
+        self.snapshot_times.push(t);
         self.snapshot_index += 1;
-        Ok(())
+        let steps: Vec<(f64, String)> = self.snapshot_times.iter().enumerate().map(|(k, &t)| (t, format!("sph_{k:05}.vtp"))).collect();
+        write_pvd(&s.dir.join("sph.pvd"), &steps, Some("walls.vtp"))
     }
 }
 

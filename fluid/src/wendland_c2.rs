@@ -105,4 +105,37 @@ mod tests {
         // Monotone decreasing from the centre.
         assert!(k.w(0.0) > k.w(0.005) && k.w(0.005) > k.w(0.02));
     }
+
+    /// The 3D kernel: zero beyond the support, its gradient the derivative of W, and
+    /// its integral 1 also by a Cartesian midpoint rule (not only the radial one).
+    #[test]
+    fn three_d_zero_beyond_support_gradient_and_cartesian_integral() {
+        let h = 0.013;
+        let k = WendlandC2::<3>::new(h);
+        for r in [0.026 * (1.0 + 1e-12), 0.0261, 0.05, 1.0] {
+            assert_eq!(k.w(r), 0.0);
+            assert_eq!(k.grad_factor(r), 0.0);
+        }
+        assert!(k.w(0.02599) > 0.0);
+        for i in 1..50 {
+            let r = 0.026 * i as f64 / 50.0;
+            let e = 1e-7;
+            let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+            let an = k.grad_factor(r) * r;
+            assert!((fd - an).abs() <= 1e-6 * an.abs().max(1e-3 * k.w(0.0) / h), "r = {r}: {fd} vs {an}");
+        }
+        let n = 120;
+        let d = 4.0 * h / n as f64;
+        let mut s = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                for l in 0..n {
+                    let c = |m: usize| -2.0 * h + (m as f64 + 0.5) * d;
+                    let (x, y, z) = (c(i), c(j), c(l));
+                    s += k.w((x * x + y * y + z * z).sqrt()) * d * d * d;
+                }
+            }
+        }
+        assert!((s - 1.0).abs() < 1e-4, "3D Cartesian integral {s}");
+    }
 }
