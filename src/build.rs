@@ -108,15 +108,22 @@ fn initial_phi(case: &Case) -> Result<f64> {
 /// Builds the fluid component of a case, if it has one; VTK snapshots (if the case
 /// asks for them) go to `out/vtk/`.
 pub fn fluid_in(case: &Case, out: Option<&std::path::Path>) -> Result<Option<Box<dyn Component>>> {
-    if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, moment, .. }) = &case.fluid {
+    if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, moment, dimension, wall_reach, .. }) = &case.fluid {
         let mut cfg = f.sph_config()?;
         let phi0 = initial_phi(case)?;
         cfg.phi_fill = phi0;
-        let solver = cfg.build(slosh_fluid::Kinematics::held(case.start_time, phi0, 0.0, 0.0)).context("fluid")?;
+        let kin = slosh_fluid::Kinematics::held(case.start_time, phi0, 0.0, 0.0);
         let snaps = match (vtk_interval, out) {
             (Some(iv), Some(o)) => Some(Snapshots { dir: o.join("vtk"), interval: *iv }),
             _ => None,
         };
+        if *dimension == 3 {
+            let solver = cfg.build_3d(kin, *wall_reach).context("fluid")?;
+            let liquid = SphLiquid::new(solver, *threads, *settling_time, snaps).context("fluid")?;
+            let c = LiquidComponent::new(FLUID, liquid).with_step_mean_moment(*moment == crate::case::MomentOutput::StepMean)?;
+            return Ok(Some(Box::new(c)));
+        }
+        let solver = cfg.build(kin).context("fluid")?;
         let liquid = SphLiquid::new(solver, *threads, *settling_time, snaps).context("fluid")?;
         let c = LiquidComponent::new(FLUID, liquid).with_step_mean_moment(*moment == crate::case::MomentOutput::StepMean)?;
         return Ok(Some(Box::new(c)));

@@ -353,6 +353,9 @@ pub enum MomentOutput {
 fn d_threads() -> usize {
     2
 }
+fn d_dimension() -> u8 {
+    2
+}
 
 /// Columns of a mass-motion table.
 #[derive(Clone, Debug, Deserialize)]
@@ -456,6 +459,16 @@ pub enum FluidConfig {
         /// coupling step: the exact impulse, one step late).
         #[serde(default)]
         moment: MomentOutput,
+        /// 2 (the default: the tank's section, moments times `tank.depth`) or 3 (the
+        /// tank a box with real front and back walls `tank.depth` apart).
+        #[serde(default = "d_dimension")]
+        dimension: u8,
+        /// 3D only: the height above the bottom [m] that the liquid stays below; the
+        /// wall particles more than a kernel support above it (the lid among them) are
+        /// left out, and a particle rising above it stops the run with an error. None
+        /// (the default) keeps every wall particle.
+        #[serde(default)]
+        wall_reach: Option<f64>,
     },
     /// A prescribed moment history `Q_fluid(t)` from a table (no liquid is simulated).
     Table {
@@ -713,8 +726,13 @@ impl Case {
         if let Some(f @ FluidConfig::LinearSloshing { .. }) = &self.fluid {
             f.linear_sloshing_params()?.validate().map_err(|e| anyhow::anyhow!("fluid: {e}"))?;
         }
-        if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, .. }) = &self.fluid {
-            f.sph_config()?.validate().map_err(|e| anyhow::anyhow!("fluid: {e}"))?;
+        if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, dimension, wall_reach, .. }) = &self.fluid {
+            match (*dimension, wall_reach) {
+                (2, None) => f.sph_config()?.validate().map_err(|e| anyhow::anyhow!("fluid: {e}"))?,
+                (2, Some(r)) => bail!("`fluid.wall_reach` = {r}: only for `fluid.dimension` = 3"),
+                (3, _) => f.sph_config()?.validate_3d(*wall_reach).map_err(|e| anyhow::anyhow!("fluid: {e}"))?,
+                (d, _) => bail!("`fluid.dimension` = {d}: must be 2 or 3"),
+            }
             check("fluid.settling_time", *settling_time, *settling_time >= 0.0, "must not be negative")?;
             if let Some(v) = vtk_interval {
                 check("fluid.vtk_interval", *v, *v > 0.0, "must be positive")?;

@@ -191,6 +191,7 @@ fn forced_roll_by_the_measured_record_is_finite_and_smooth() {
     assert!(qmax < 30.0, "max moment {qmax}");
     assert!(nr < 0.5 * qr, "noise rms {nr} against signal rms {qr}");
     assert!(dir.path().join("moment.png").is_file());
-    let vtk = std::fs::read_to_string(dir.path().join("vtk/sph_00004.vtk")).unwrap();
-    assert!(vtk.contains("SCALARS pressure") && vtk.contains("VECTORS velocity") && vtk.contains("SCALARS density"));
+    let vtk = std::fs::read_to_string(dir.path().join("vtk/sph_00004.vtp")).unwrap();
+    assert!(vtk.contains("Name=\"pressure\"") && vtk.contains("Name=\"velocity\"") && vtk.contains("Name=\"density\""));
+    assert!(std::fs::read_to_string(dir.path().join("vtk/sph.pvd")).unwrap().contains("sph_00004.vtp"));
 }
