@@ -4,7 +4,10 @@
 //! threads, neighbours per particle (within the kernel support), force evaluations per
 //! step, and the process's peak memory (VmHWM). The comparison configuration is the
 //! 0.9 x 0.508 m tank, 92 mm of water, dx = 3 mm, h = 1.3 dx, Wendland C2, as other codes
-//! were timed; the other rows use the solver's default h = 1.6 dx.
+//! were timed; the other rows use the solver's default h = 1.6 dx. The 3D rows are the
+//! tank as a box with real front and back walls 62 mm apart, the wall particles kept up
+//! to 0.3 m above the bottom (`wall_reach`), and state the solver's own memory per fluid
+//! particle (its arrays by capacity, wall particles and neighbour lists included).
 
 use std::time::Instant;
 
@@ -46,19 +49,26 @@ pub struct BenchRow {
     pub evaluations_per_step: usize,
     /// Peak memory of the process after this row [MiB].
     pub peak_memory_mib: Option<f64>,
+    /// Dimension (2 or 3).
+    pub dimension: usize,
+    /// The solver's arrays per fluid particle [bytes] (walls and lists included).
+    pub bytes_per_particle: f64,
 }
 
-/// Times one configuration on 1 and 2 threads for about `seconds` each.
-fn bench_one(label: &str, dx: f64, h_over_dx: f64, seconds: f64) -> Result<BenchRow> {
-    let cfg = SphConfig { dx, h_over_dx, phi_fill: 2f64.to_radians(), ..Default::default() };
-    let mut times = [0.0; 2];
-    let mut steps_done = 0;
-    let mut info = (0, 0, 0.0, 2);
-    for (k, threads) in [1usize, 2].into_iter().enumerate() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-        let (el, n) = pool.install(|| -> Result<(f64, usize)> {
-            // The liquid released from a 2 degree tilt: sloshing, not at rest.
-            let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).context("bench set-up")?;
+/// What a timed run reports besides its time.
+struct Info {
+    fluid: usize,
+    walls: usize,
+    neighbours: f64,
+    evals: usize,
+    bytes: usize,
+}
+
+/// Builds the solver in 2D or 3D, runs 20 steps, then times steps of 10 for `seconds`.
+fn time_steps(cfg: &SphConfig, dim: usize, seconds: f64) -> Result<(f64, usize, Info)> {
+    macro_rules! timed {
+        ($s:expr) => {{
+            let mut s = $s;
             s.run_steps(20)?;
             let t0 = Instant::now();
             let mut n = 0;
@@ -66,48 +76,77 @@ fn bench_one(label: &str, dx: f64, h_over_dx: f64, seconds: f64) -> Result<Bench
                 s.run_steps(10)?;
                 n += 10;
             }
-            info = (s.particles().len(), s.wall_positions().len(), s.neighbours_in_support(), s.evaluations_per_step());
-            Ok((t0.elapsed().as_secs_f64(), n))
-        })?;
+            let el = t0.elapsed().as_secs_f64();
+            let info = Info { fluid: s.particles().len(), walls: s.wall_positions().len(), neighbours: s.neighbours_in_support(), evals: s.evaluations_per_step(), bytes: s.memory_bytes() };
+            Ok((el, n, info))
+        }};
+    }
+    let kin = Kinematics::held(0.0, 0.0, 0.0, 0.0);
+    if dim == 3 {
+        timed!(cfg.build_3d(kin, Some(0.3)).context("bench set-up")?)
+    } else {
+        timed!(cfg.build(kin).context("bench set-up")?)
+    }
+}
+
+/// Times one configuration on 1 and 2 threads for about `seconds` each.
+fn bench_one(label: &str, dx: f64, h_over_dx: f64, dim: usize, seconds: f64) -> Result<BenchRow> {
+    // The liquid released from a 2 degree tilt: sloshing, not at rest.
+    let cfg = SphConfig { dx, h_over_dx, phi_fill: 2f64.to_radians(), ..Default::default() };
+    let mut times = [0.0; 2];
+    let mut steps_done = 0;
+    let mut info = Info { fluid: 0, walls: 0, neighbours: 0.0, evals: 2, bytes: 0 };
+    for (k, threads) in [1usize, 2].into_iter().enumerate() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        let (el, n, i) = pool.install(|| time_steps(&cfg, dim, seconds))?;
+        info = i;
         times[k] = el / n as f64;
         steps_done = n;
     }
-    let n = info.0 as f64;
+    let n = info.fluid as f64;
     Ok(BenchRow {
         label: label.into(),
         dx,
-        fluid_particles: info.0,
-        wall_particles: info.1,
+        fluid_particles: info.fluid,
+        wall_particles: info.walls,
         steps: steps_done,
         ms_per_step_1: times[0] * 1e3,
         ms_per_step_2: times[1] * 1e3,
         mps_1: n / times[0] / 1e6,
         mps_2: n / times[1] / 1e6,
-        neighbours: info.2,
-        evaluations_per_step: info.3,
+        neighbours: info.neighbours,
+        evaluations_per_step: info.evals,
         peak_memory_mib: peak_memory_mib(),
+        dimension: dim,
+        bytes_per_particle: info.bytes as f64 / n,
     })
 }
 
 /// Runs the benchmark table and prints it (markdown) and returns the rows.
-pub fn run(seconds: f64, quick: bool) -> Result<Vec<BenchRow>> {
+/// With `dimension = Some(d)` only the rows of that dimension.
+pub fn run(seconds: f64, quick: bool, dimension: Option<usize>) -> Result<Vec<BenchRow>> {
     let h = SphConfig::default().h_over_dx;
     let mut configs = vec![
-        ("~2.5k (16 across 92 mm)", 0.092 / 16.0, h),
-        ("comparison dx = 3 mm, h = 1.3 dx", 0.003, 1.3),
-        ("dx = 3 mm, default h", 0.003, h),
-        ("~10k (32 across)", 0.092 / 32.0, h),
+        ("~2.5k (16 across 92 mm)", 0.092 / 16.0, h, 2),
+        ("comparison dx = 3 mm, h = 1.3 dx", 0.003, 1.3, 2),
+        ("dx = 3 mm, default h", 0.003, h, 2),
+        ("~10k (32 across)", 0.092 / 32.0, h, 2),
+        ("3D ~3.1k (8 across)", 0.092 / 8.0, h, 3),
     ];
     if !quick {
-        configs.push(("~40k (64 across)", 0.092 / 64.0, h));
+        configs.push(("~40k (64 across)", 0.092 / 64.0, h, 2));
+        configs.push(("3D ~11k (12 across)", 0.092 / 12.0, h, 3));
     }
-    println!("| case | h/dx | dx (mm) | fluid | walls | ms/step 1 thr | ms/step 2 thr | M particle-steps/s 1 thr | 2 thr | neighbours | evals/step | peak MiB |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    if let Some(d) = dimension {
+        configs.retain(|c| c.3 == d);
+    }
+    println!("| case | D | h/dx | dx (mm) | fluid | walls | ms/step 1 thr | ms/step 2 thr | M particle-steps/s 1 thr | 2 thr | neighbours | evals/step | bytes/particle | peak MiB |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
-    for (label, dx, h) in configs {
-        let r = bench_one(label, dx, h, seconds)?;
+    for (label, dx, h, dim) in configs {
+        let r = bench_one(label, dx, h, dim, seconds)?;
         println!(
-            "| {} | {h} | {:.3} | {} | {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.1} | {} | {:.0} |",
+            "| {} | {dim} | {h} | {:.3} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} | {} | {:.0} | {:.0} |",
             r.label,
             r.dx * 1e3,
             r.fluid_particles,
@@ -118,6 +157,7 @@ pub fn run(seconds: f64, quick: bool) -> Result<Vec<BenchRow>> {
             r.mps_2,
             r.neighbours,
             r.evaluations_per_step,
+            r.bytes_per_particle,
             r.peak_memory_mib.unwrap_or(f64::NAN)
         );
         rows.push(r);

@@ -166,9 +166,12 @@ enum Command {
         /// Seconds of timing per resolution and thread count.
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
-        /// Skip the 40k-particle row.
+        /// Skip the 40k-particle 2D row and the 11k-particle 3D row.
         #[arg(long)]
         quick: bool,
+        /// Only the rows of this dimension (2 or 3).
+        #[arg(long)]
+        dimension: Option<usize>,
         /// Also write the table as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -318,8 +321,8 @@ fn real_main() -> Result<()> {
             println!("outputs in {}", out.display());
             Ok(())
         }
-        Command::Bench { seconds, quick, json } => {
-            let rows = bench::run(seconds, quick)?;
+        Command::Bench { seconds, quick, json, dimension } => {
+            let rows = bench::run(seconds, quick, dimension)?;
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&rows)?)?;
             }
