@@ -118,7 +118,7 @@ fn the_step_mean_moment_is_the_mean_of_the_moments_within_the_step() {
     // One component reports the mean over 20 ms steps; its twin reports the moment at
     // 1 ms communication points along (nearly) the same motion. The mean of each 20 ms
     // step must be the twin's average over the same interval.
-    let mut mean = component(2).with_step_mean_moment(true);
+    let mut mean = component(2).with_step_mean_moment(true).unwrap();
     let mut twin = component(2);
     mean.initialize(0.0).unwrap();
     twin.initialize(0.0).unwrap();
