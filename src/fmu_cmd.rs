@@ -8,10 +8,9 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Subcommand;
-use slosh_structure::StructureComponent;
 use slosh_coupler::Component;
 use slosh_fmu::export::FmiVersion;
-use slosh_structure::{RollParams, SphericRoll, TableColumns, Tabulated};
+use slosh_structure::{RollParams, SphericRoll, StructureComponent, TableColumns, Tabulated};
 
 /// The measured record shipped inside the FMU, relative to the repository.
 const RECORD: &str = "cases/data/spheric9_T1-94_A100mm.csv";
@@ -68,6 +67,13 @@ pub fn run(cmd: FmuCommand) -> Result<()> {
                 None => slosh_fmu::export::find_roll_library()?,
             };
             let table = table.unwrap_or_else(default_record);
+            // The FMU reads the table at initialisation: one it would refuse there (a
+            // missing column, a time that does not increase, a value that is not a
+            // number) is refused here, naming the file and the line. A file that cannot
+            // be read is left to the export, whose message names it.
+            if table.is_file() {
+                Tabulated::from_csv(&table, &TableColumns::default()).map_err(|e| anyhow::anyhow!("fmu export: the --table the FMU would drive its mass with: {e}"))?;
+            }
             for v in [FmiVersion::V2, FmiVersion::V3] {
                 // The error names the file at fault (the library, the table or the output
                 // folder) and the OS's reason once.

@@ -202,6 +202,16 @@ fn fmu_export_refuses_bad_inputs_naming_them() {
     assert!(e.contains("/no/such/table.csv") && !e.contains("library"), "{e}");
     assert_eq!(e.matches("No such file or directory").count(), 1, "{e}");
 
+    // A table the FMU would refuse at initialisation (time not increasing) is refused
+    // at export, naming the file and the line (it was packed and failed in the run).
+    let bad = dir.join("backwards.csv");
+    std::fs::write(&bad, "t_s,xi_m,dxi_dt_m_s,d2xi_dt2_m_s2\n0,0,0,0\n0.1,0,0,0\n0.05,0,0,0\n").unwrap();
+    let o = slosh().args(["fmu", "export", "--out"]).arg(dir.join("c")).arg("--table").arg(&bad).output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("backwards.csv") && e.contains("line 4") && e.contains("increase"), "{e}");
+    assert!(!dir.join("c/RollSdof.fmu").exists(), "an FMU was written with a table it would refuse");
+
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();
     let o = slosh().args(["fmu", "export", "--out"]).arg(&file).output().unwrap();
