@@ -102,6 +102,7 @@ fn small_forced_roll_follows_linear_theory() {
 /// h = 1.6 dx: 8.8% RMS (alpha = 0.002); h = 1.3 dx gives 26%, the liquid lagging the
 /// tilt as if it were stuck.
 #[test]
+#[ignore = "slow (minutes): outside the CI suite; its figures are in docs/results/, run with `cargo test --release -p slosh-fluid --test linear_theory -- --ignored`"]
 fn slow_tilt_follows_the_static_moment() {
     let f = compare(10.0, 0.5f64.to_radians(), 10.0, 10.0, 15.0);
     f.print("0.5 deg at T = 10 s, 10 across");

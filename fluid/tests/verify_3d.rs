@@ -156,6 +156,7 @@ fn one_and_two_threads_are_bit_identical_in_3d() {
 /// the front and back walls) within 1% of rho g (h + dx/2), no moment about O's axis
 /// (symmetry) and the liquid still.
 #[test]
+#[ignore = "slow (minutes): outside the CI suite; its figures are in docs/results/, run with `cargo test --release -p slosh-fluid --test verify_3d -- --ignored`"]
 fn hydrostatic_tank_at_rest_3d() {
     let cfg = coarse();
     let mut s = cfg.build_3d(Kinematics::held(0.0, 0.0, 0.0, 0.0), Some(0.3)).unwrap();
@@ -212,6 +213,7 @@ fn static_tilt_5deg_matches_the_liquid_polygon_3d() {
 }
 
 #[test]
+#[ignore = "slow (minutes): outside the CI suite; its figures are in docs/results/, run with `cargo test --release -p slosh-fluid --test verify_3d -- --ignored`"]
 fn static_tilt_10deg_matches_the_liquid_polygon_3d() {
     let rel = tilt_3d(10.0);
     assert!(rel.abs() < 0.02, "{:.2}%", 100.0 * rel);
