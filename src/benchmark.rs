@@ -61,7 +61,7 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
             run::RunResult { summary: previous.expect("read above"), out: dir.clone(), interrupted: false }
         } else if resume && dir.join("checkpoint").join("master.json").is_file() {
             eprintln!("benchmark: resuming {} from its checkpoint in `{}`", c.label, dir.display());
-            run::resume(&dir, progress, None, false).with_context(|| format!("condition `{}`", c.label))?
+            run::resume(&dir, progress, None, false, &[]).with_context(|| format!("condition `{}`", c.label))?
         } else {
             eprintln!("benchmark: running {} ({})", c.label, c.case.display());
             run::run(&case, &dir, progress).with_context(|| format!("condition `{}`", c.label))?

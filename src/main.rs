@@ -56,6 +56,8 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         until: Option<f64>,
         /// Override a case value: `--set coupling.dt=0.002` (VALUE is JSON or a string).
+        /// With --resume, only `end_time`, `fluid.wall_reach` and `fluid.threads` can
+        /// change (they change no saved state); the summary lists such changes.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
         /// Clear another run's files (timeseries.csv, summary.json, checkpoint/, plots)
@@ -304,10 +306,7 @@ fn real_main() -> Result<bool> {
             install_interrupt_handler();
             let r = match (resume, case) {
                 (Some(dir), _) => {
-                    if !overrides.is_empty() {
-                        anyhow::bail!("--set cannot be combined with --resume (the checkpoint keeps the run's overrides)");
-                    }
-                    run::resume(&dir, !quiet, until, force)?
+                    run::resume(&dir, !quiet, until, force, &overrides)?
                 }
                 (None, Some(case)) => {
                     let c = case::Case::load_with(&case, &overrides)?;

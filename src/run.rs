@@ -121,7 +121,26 @@ struct CheckpointFile {
     /// The run this checkpoint belongs to (also in its `summary.json`).
     #[serde(default)]
     run_id: String,
+    /// The settings changed when the run was resumed, each with the time it resumed at.
+    #[serde(default)]
+    resume_changes: Vec<ResumeChange>,
 }
+
+/// A setting changed on `slosh run --resume DIR --set KEY=VALUE`.
+#[derive(Serialize, Deserialize, Clone, Debug)]
+struct ResumeChange {
+    /// The simulated time the run resumed at [s].
+    at_s: f64,
+    /// The `KEY=VALUE` given.
+    set: String,
+}
+
+/// The case keys `--set` may change on resume: they change neither the state a
+/// checkpoint holds nor what has been written. `end_time` moves the end (after the
+/// checkpoint); `fluid.wall_reach` keeps more (or fewer) of the 3D tank's wall particles,
+/// which hold no state of their own (the solver refuses a reach below its liquid);
+/// `fluid.threads` changes no result (the solver is bit-identical on any thread count).
+pub const RESUME_SETTABLE: [&str; 3] = ["end_time", "fluid.wall_reach", "fluid.threads"];
 
 /// The run's own state: every sample of the roll (for maxima, RMS and the plot),
 /// iteration counts, and how far the CSV files had been written (floats as bits).
@@ -267,7 +286,11 @@ pub fn run_with(case: &Case, out: &Path, opts: &RunOptions) -> Result<RunResult>
 }
 
 /// Continues the run in `out` from its last checkpoint; `until` may stop it again.
-pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool) -> Result<RunResult> {
+///
+/// `changes` (`KEY=VALUE`, keys from [`RESUME_SETTABLE`]) change the case from here on;
+/// they are kept with the run's overrides, and the summary lists them with the time
+/// they took effect.
+pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool, changes: &[String]) -> Result<RunResult> {
     let dir = checkpoint_folder(out)?;
     let meta_path = dir.join("master.json");
     let text = std::fs::read_to_string(&meta_path).with_context(|| format!("cannot read checkpoint `{}`", meta_path.display()))?;
@@ -280,7 +303,21 @@ pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool) -> Re
     if now != cp.case_text {
         bail!("the case file `{}` changed since the checkpoint was written: it cannot be resumed", cp.case_file.display());
     }
-    let case = Case::load_with(&cp.case_file, &cp.overrides)?;
+    let at = cp.recorder.t_hist.last().map(|b| f64::from_bits(*b)).context("the checkpoint holds no time")?;
+    let mut resume_changes = cp.resume_changes.clone();
+    let mut overrides = cp.overrides.clone();
+    for c in changes {
+        let key = c.split_once('=').map(|(k, _)| k.trim()).with_context(|| format!("--set `{c}`: expected KEY=VALUE"))?;
+        if !RESUME_SETTABLE.contains(&key) {
+            bail!("--set `{c}`: `{key}` cannot change on resume (it changes the state the checkpoint holds or what was written); on resume only {} can be set", RESUME_SETTABLE.map(|k| format!("`{k}`")).join(", "));
+        }
+        resume_changes.push(ResumeChange { at_s: at, set: c.clone() });
+        overrides.push(c.clone());
+    }
+    let case = Case::load_with(&cp.case_file, &overrides).context("the case with the changes given on resume")?;
+    if !changes.is_empty() && case.end_time <= at + 0.5 * case.coupling.dt {
+        bail!("`end_time` = {} s: the checkpoint is at t = {} s, so nothing is left to run", crate::num::fmt(case.end_time), crate::num::fmt(at));
+    }
     verify_checkpoint_files(out, &cp)?;
     let mut components = Vec::with_capacity(cp.components.len());
     for name in &cp.components {
@@ -288,7 +325,7 @@ pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool) -> Re
         components.push((name.clone(), std::fs::read(&p).with_context(|| format!("cannot read `{}`", p.display()))?));
     }
     let opts = RunOptions { progress, checkpoint_every: cp.checkpoint_every, until, force, overwrite: false };
-    let restart = (Checkpoint { master: cp.master, components }, cp.recorder, cp.run_id);
+    let restart = Restart { checkpoint: Checkpoint { master: cp.master, components }, recorder: cp.recorder, run_id: cp.run_id, resume_changes };
     execute(&case, out, &opts, Some(restart))
 }
 
@@ -323,6 +360,7 @@ fn write_checkpoint(
     case_text: &str,
     recorder: &RecorderState,
     run_id: &str,
+    resume_changes: &[ResumeChange],
 ) -> Result<()> {
     let cp = sim.checkpoint().context("writing a checkpoint")?;
     let tmp = out.join(format!("{CHECKPOINT_DIR}.tmp"));
@@ -344,6 +382,7 @@ fn write_checkpoint(
         components: cp.components.iter().map(|(n, _)| n.clone()).collect(),
         recorder: recorder.clone(),
         run_id: run_id.to_string(),
+        resume_changes: resume_changes.to_vec(),
     };
     std::fs::write(tmp.join("master.json"), serde_json::to_vec(&meta)?)?;
     std::fs::write(tmp.join("complete"), b"")?;
@@ -404,7 +443,15 @@ fn check_until(until: Option<f64>, from: f64) -> Result<()> {
     Ok(())
 }
 
-fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoint, RecorderState, String)>) -> Result<RunResult> {
+/// What a resumed run starts from.
+struct Restart {
+    checkpoint: Checkpoint,
+    recorder: RecorderState,
+    run_id: String,
+    resume_changes: Vec<ResumeChange>,
+}
+
+fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>) -> Result<RunResult> {
     let resuming = restart.is_some();
     if !resuming {
         check_until(opts.until, case.start_time)?;
@@ -416,9 +463,10 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
         claim_folder(out, opts.overwrite)?;
     }
     let wall = Instant::now();
-    let run_id = restart.as_ref().map(|r| r.2.clone()).unwrap_or_else(|| new_run_id(case));
+    let run_id = restart.as_ref().map(|r| r.run_id.clone()).unwrap_or_else(|| new_run_id(case));
+    let resume_changes = restart.as_ref().map(|r| r.resume_changes.clone()).unwrap_or_default();
     let (restart, resume_rec) = match restart {
-        Some((cp, rec, _)) => (Some(cp), Some(rec)),
+        Some(r) => (Some(r.checkpoint), Some(r.recorder)),
         None => (None, None),
     };
     // A failure from here on (building the components, reading the tables and the
@@ -611,7 +659,7 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
                         timeseries_hash: prefix_hash(&ts_path, ts_bytes)?,
                         coupling_hash: if implicit { prefix_hash(&coupling_path, cp_bytes)? } else { None },
                     };
-                    let written = write_checkpoint(out, &mut sim, case, opts, &case_text, &rec, &run_id);
+                    let written = write_checkpoint(out, &mut sim, case, opts, &case_text, &rec, &run_id, &resume_changes);
                     match written {
                         Ok(()) => {}
                         // An interrupted run checkpoints where it can; it says so when not.
@@ -694,6 +742,9 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
     });
     if resuming {
         summary["resumed_at_step"] = serde_json::json!(first_step - 1);
+    }
+    if !resume_changes.is_empty() {
+        summary["resume_changes"] = serde_json::json!(resume_changes);
     }
     if let Some(e) = &failure {
         summary["error"] = serde_json::json!(format!("{e:#}"));

@@ -346,3 +346,54 @@ fn a_prescribed_roll_stops_at_until_and_resumes_exactly() {
     assert!(ta == tb, "resumed and straight time series differ");
     assert_eq!(json(&a.join("summary.json"))["status"], "completed");
 }
+
+/// On resume `--set` may move the end (here past the first run's end, and the result is
+/// the straight run's to the byte) but no key that changes the saved state: that one is
+/// refused by name, as is an end before the checkpoint.
+#[test]
+fn a_resumed_run_can_run_on_and_refuses_to_change_its_state() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    let case = "cases/verify/static_tilt_5deg_sw.json";
+    let ad = a.to_str().unwrap();
+    ok(&slosh(&["run", case, "--quiet", "--out", ad, "--until", "1"]));
+    let o = slosh(&["run", "--resume", ad, "--quiet", "--set", "coupling.dt=0.001"]);
+    assert_fails_with(&o, &["`coupling.dt` cannot change on resume", "`end_time`", "`fluid.wall_reach`"]);
+    let o = slosh(&["run", "--resume", ad, "--quiet", "--set", "end_time=0.5"]);
+    assert_fails_with(&o, &["`end_time` = 0.5 s", "checkpoint is at t = 1 s"]);
+    ok(&slosh(&["run", "--resume", ad, "--quiet", "--until", "2.5", "--set", "end_time=3"]));
+    ok(&slosh(&["run", "--resume", ad, "--quiet"]));
+    ok(&slosh(&["run", case, "--quiet", "--out", b.to_str().unwrap(), "--set", "end_time=3"]));
+    let (ta, tb) = (std::fs::read(a.join("timeseries.csv")).unwrap(), std::fs::read(b.join("timeseries.csv")).unwrap());
+    assert!(ta == tb, "resumed-and-extended and straight time series differ");
+    let s = json(&a.join("summary.json"));
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["end_time_s"].as_f64().unwrap(), 3.0);
+    assert_eq!(s["resume_changes"], serde_json::json!([{ "at_s": 1.0, "set": "end_time=3" }]), "{s}");
+}
+
+/// A 3D tank's wall particles hold no state: a run that kept them only up to 0.3 m above
+/// the bottom, resumed with all of them (the lid included), is byte for byte the run
+/// that had them all from the start; a reach below the liquid is refused by name.
+#[test]
+fn a_3d_run_resumed_with_its_walls_added_is_the_run_with_them_all() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    let (ad, bd) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let set = ["--set", "fluid.dimension=3", "--set", "fluid.settling_time=0", "--set", "fluid.depth_friction.enabled=false", "--set", "end_time=0.008", "--set", "output.every=1", "--quiet"];
+    let mut first = vec!["run", "cases/spheric9_water.json", "--out", ad, "--until", "0.004", "--set", "fluid.wall_reach=0.3"];
+    first.extend_from_slice(&set);
+    ok(&slosh(&first));
+    let o = slosh(&["run", "--resume", ad, "--quiet", "--set", "fluid.wall_reach=0.05"]);
+    assert_fails_with(&o, &["`wall_reach` = 0.05", "above the initial liquid"]);
+    ok(&slosh(&["run", "--resume", ad, "--quiet", "--set", "fluid.wall_reach=null"]));
+    let mut straight = vec!["run", "cases/spheric9_water.json", "--out", bd];
+    straight.extend_from_slice(&set);
+    ok(&slosh(&straight));
+    let (ta, tb) = (std::fs::read(a.join("timeseries.csv")).unwrap(), std::fs::read(b.join("timeseries.csv")).unwrap());
+    assert_eq!(String::from_utf8_lossy(&ta).lines().count(), 6, "a header and five rows");
+    assert!(ta == tb, "resumed-with-walls and straight time series differ");
+    let (sa, sb) = (json(&a.join("summary.json")), json(&b.join("summary.json")));
+    assert_eq!(sa["fluid"]["wall_particles"], sb["fluid"]["wall_particles"]);
+    assert!(sa["fluid"]["wall_particles"].as_u64().unwrap() > 40_000, "{sa}");
+}
