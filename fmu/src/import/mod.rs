@@ -45,19 +45,20 @@ macro_rules! fmi_symbol {
     }};
 }
 
-mod fmi3;
 mod model_description;
+mod v2;
+mod v3;
 
 pub use model_description::{ModelDescription, ScalarVariable, VarType};
 
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::ffi::{c_char, c_int, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
 use crate::error::FmuError;
-use crate::fmi2::{self, CallbackFunctions, FmuState, Status};
+use crate::fmi2::{FmuState, Status};
 
 /// Where a library came from, for messages: the `.fmu` and the member inside it (the
 /// unpacked copy is a temporary file, gone by the time anyone reads the message), or a
@@ -78,8 +79,8 @@ pub fn check_library(lib: &Path) -> Result<(), FmuError> {
         .map_err(|e| FmuError::Load { path: lib.to_path_buf(), message: e.to_string() })?;
     let l: libloading::Library = l.into();
     let origin = Origin { path: lib, member: None };
-    Functions::bind(&l, &origin)?;
-    fmi3::Functions::bind(&l, &origin)?;
+    v2::Functions::bind(&l, &origin)?;
+    v3::Functions::bind(&l, &origin)?;
     Ok(())
 }
 
@@ -105,108 +106,78 @@ pub enum ParamValue {
     Text(String),
 }
 
-type F<T> = unsafe extern "C" fn(fmi2::Component) -> T;
-type GetReal = unsafe extern "C" fn(fmi2::Component, *const u32, usize, *mut f64) -> c_int;
-type GetInt = unsafe extern "C" fn(fmi2::Component, *const u32, usize, *mut c_int) -> c_int;
-type GetStr = unsafe extern "C" fn(fmi2::Component, *const u32, usize, *mut *const c_char) -> c_int;
-type SetReal = unsafe extern "C" fn(fmi2::Component, *const u32, usize, *const f64) -> c_int;
-type SetInt = unsafe extern "C" fn(fmi2::Component, *const u32, usize, *const c_int) -> c_int;
-type SetStr = unsafe extern "C" fn(fmi2::Component, *const u32, usize, *const *const c_char) -> c_int;
-type StatusOf<T> = unsafe extern "C" fn(fmi2::Component, c_int, *mut T) -> c_int;
-
-/// The bound FMI 2.0 co-simulation functions.
-#[allow(dead_code)] // every function is bound (the standard requires them), not every one is called
-struct Functions {
-    get_types_platform: unsafe extern "C" fn() -> *const c_char,
-    get_version: unsafe extern "C" fn() -> *const c_char,
-    set_debug_logging: unsafe extern "C" fn(fmi2::Component, c_int, usize, *const *const c_char) -> c_int,
-    instantiate: unsafe extern "C" fn(
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const CallbackFunctions,
-        c_int,
-        c_int,
-    ) -> fmi2::Component,
-    free_instance: unsafe extern "C" fn(fmi2::Component),
-    setup_experiment: unsafe extern "C" fn(fmi2::Component, c_int, f64, f64, c_int, f64) -> c_int,
-    enter_initialization_mode: F<c_int>,
-    exit_initialization_mode: F<c_int>,
-    terminate: F<c_int>,
-    reset: F<c_int>,
-    get_real: GetReal,
-    get_integer: GetInt,
-    get_boolean: GetInt,
-    get_string: GetStr,
-    set_real: SetReal,
-    set_integer: SetInt,
-    set_boolean: SetInt,
-    set_string: SetStr,
-    get_fmu_state: unsafe extern "C" fn(fmi2::Component, *mut FmuState) -> c_int,
-    set_fmu_state: unsafe extern "C" fn(fmi2::Component, FmuState) -> c_int,
-    free_fmu_state: unsafe extern "C" fn(fmi2::Component, *mut FmuState) -> c_int,
-    serialized_fmu_state_size: unsafe extern "C" fn(fmi2::Component, FmuState, *mut usize) -> c_int,
-    serialize_fmu_state: unsafe extern "C" fn(fmi2::Component, FmuState, *mut c_char, usize) -> c_int,
-    deserialize_fmu_state: unsafe extern "C" fn(fmi2::Component, *const c_char, usize, *mut FmuState) -> c_int,
-    get_directional_derivative:
-        unsafe extern "C" fn(fmi2::Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int,
-    set_real_input_derivatives: unsafe extern "C" fn(fmi2::Component, *const u32, usize, *const c_int, *const f64) -> c_int,
-    get_real_output_derivatives: unsafe extern "C" fn(fmi2::Component, *const u32, usize, *const c_int, *mut f64) -> c_int,
-    do_step: unsafe extern "C" fn(fmi2::Component, f64, f64, c_int) -> c_int,
-    cancel_step: F<c_int>,
-    get_status: StatusOf<c_int>,
-    get_real_status: StatusOf<f64>,
-    get_integer_status: StatusOf<c_int>,
-    get_boolean_status: StatusOf<c_int>,
-    get_string_status: StatusOf<*const c_char>,
+/// A call that failed: the FMI function and the status it returned.
+pub(super) struct Failed {
+    function: &'static str,
+    status: c_int,
 }
 
-impl Functions {
-    fn bind(lib: &libloading::Library, path: &Origin) -> Result<Self, FmuError> {
-        // Every field has the type the FMI 2.0 standard gives its function.
-        macro_rules! sym {
-            ($name:literal) => {
-                fmi_symbol!(lib, path, $name)
-            };
-        }
-        Ok(Self {
-            get_types_platform: sym!("fmi2GetTypesPlatform"),
-            get_version: sym!("fmi2GetVersion"),
-            set_debug_logging: sym!("fmi2SetDebugLogging"),
-            instantiate: sym!("fmi2Instantiate"),
-            free_instance: sym!("fmi2FreeInstance"),
-            setup_experiment: sym!("fmi2SetupExperiment"),
-            enter_initialization_mode: sym!("fmi2EnterInitializationMode"),
-            exit_initialization_mode: sym!("fmi2ExitInitializationMode"),
-            terminate: sym!("fmi2Terminate"),
-            reset: sym!("fmi2Reset"),
-            get_real: sym!("fmi2GetReal"),
-            get_integer: sym!("fmi2GetInteger"),
-            get_boolean: sym!("fmi2GetBoolean"),
-            get_string: sym!("fmi2GetString"),
-            set_real: sym!("fmi2SetReal"),
-            set_integer: sym!("fmi2SetInteger"),
-            set_boolean: sym!("fmi2SetBoolean"),
-            set_string: sym!("fmi2SetString"),
-            get_fmu_state: sym!("fmi2GetFMUstate"),
-            set_fmu_state: sym!("fmi2SetFMUstate"),
-            free_fmu_state: sym!("fmi2FreeFMUstate"),
-            serialized_fmu_state_size: sym!("fmi2SerializedFMUstateSize"),
-            serialize_fmu_state: sym!("fmi2SerializeFMUstate"),
-            deserialize_fmu_state: sym!("fmi2DeSerializeFMUstate"),
-            get_directional_derivative: sym!("fmi2GetDirectionalDerivative"),
-            set_real_input_derivatives: sym!("fmi2SetRealInputDerivatives"),
-            get_real_output_derivatives: sym!("fmi2GetRealOutputDerivatives"),
-            do_step: sym!("fmi2DoStep"),
-            cancel_step: sym!("fmi2CancelStep"),
-            get_status: sym!("fmi2GetStatus"),
-            get_real_status: sym!("fmi2GetRealStatus"),
-            get_integer_status: sym!("fmi2GetIntegerStatus"),
-            get_boolean_status: sym!("fmi2GetBooleanStatus"),
-            get_string_status: sym!("fmi2GetStringStatus"),
-        })
+/// The outcome of a call into an FMU: its value, or the function and status that failed.
+pub(super) type Ret<T = ()> = Result<T, Failed>;
+
+/// `fmiOK` and `fmiWarning` are success; any other status is `Failed`.
+pub(super) fn status(function: &'static str, s: c_int) -> Ret {
+    match Status::from_c(s) {
+        Status::Ok | Status::Warning => Ok(()),
+        _ => Err(Failed { function, status: s }),
     }
+}
+
+/// Why `doStep` did not complete.
+pub(super) enum StepRefused {
+    /// A failing status.
+    Call(Failed),
+    /// FMI 2.0 `fmi2Discard`, with the FMU's answers to `fmi2GetBooleanStatus(fmi2Terminated)`
+    /// (or the status that inquiry returned) and `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    Discard { terminated: Result<bool, c_int>, last_successful_time: Option<f64> },
+    /// FMI 3.0: the FMU asks to end the simulation.
+    Terminate { reached: f64 },
+    /// FMI 3.0: the FMU asks for event handling.
+    Event,
+    /// FMI 3.0: the step returned early.
+    Early { reached: f64 },
+}
+
+/// A live FMU instance of one FMI version (`v2::V2`, `v3::V3`): the calls the component
+/// makes, each a [`Ret`], with the instance freed when the value is dropped. Calls must
+/// not be concurrent: [`Inner`] keeps the instance in a mutex.
+pub(super) trait Instance: Send {
+    /// 2 or 3.
+    fn major(&self) -> u32;
+    /// `SetDebugLogging` with these categories (all if none).
+    fn set_debug_logging(&self, on: bool, categories: &[*const c_char]) -> Ret;
+    /// `SetReal` (`SetFloat64`) of one variable.
+    fn set_real(&self, vr: ValueRef, x: f64) -> Ret;
+    /// `GetReal` (`GetFloat64`) of one variable.
+    fn get_real(&self, vr: ValueRef) -> Ret<f64>;
+    /// `SetInteger` (FMI 3.0: `SetInt64` if `wide`, else `SetInt32`).
+    fn set_integer(&self, vr: ValueRef, wide: bool, x: i64) -> Ret;
+    /// `GetInteger` (FMI 3.0: `GetInt64` if `wide`, else `GetInt32`).
+    fn get_integer(&self, vr: ValueRef, wide: bool) -> Ret<i64>;
+    /// `SetBoolean` of one variable.
+    fn set_boolean(&self, vr: ValueRef, b: bool) -> Ret;
+    /// `SetString` of one variable.
+    fn set_string(&self, vr: ValueRef, s: &CStr) -> Ret;
+    /// `fmi2SetRealInputDerivatives` of first order; `None` where the version has none.
+    fn set_real_input_derivative(&self, vr: ValueRef, x: f64) -> Option<Ret>;
+    /// Into initialisation mode at `start` (FMI 2.0: `SetupExperiment` first).
+    fn enter_initialization(&self, start: f64) -> Ret;
+    /// Out of initialisation mode.
+    fn exit_initialization(&self) -> Ret;
+    /// One communication step, with no early return and no event mode.
+    fn do_step(&self, t: f64, dt: f64) -> Result<(), StepRefused>;
+    /// `Terminate` (its status does not matter at the end).
+    fn terminate(&self);
+    /// A new saved state.
+    fn get_state(&self) -> Ret<FmuState>;
+    /// Restores a state this instance saved.
+    fn set_state(&self, state: FmuState) -> Ret;
+    /// Frees a state this instance saved.
+    fn free_state(&self, state: &mut FmuState);
+    /// The bytes of a saved state.
+    fn serialize_state(&self, state: FmuState) -> Ret<Vec<u8>>;
+    /// A saved state from bytes `serialize_state` made.
+    fn deserialize_state(&self, bytes: &[u8]) -> Ret<FmuState>;
 }
 
 /// How many of the FMU's messages are kept between two errors.
@@ -230,88 +201,40 @@ impl LogSink {
     }
 }
 
-/// The importer's logger (see the module documentation on the variadic signature).
-unsafe extern "C" fn log_message(
-    env: fmi2::ComponentEnvironment,
-    _instance: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    message: *const c_char,
-) {
-    let _ = std::panic::catch_unwind(|| {
-        if env.is_null() {
-            return;
-        }
-        // SAFETY: `env` is the `LogSink` this importer passed at instantiation, alive
-        // as long as the instance; the strings are the FMU's NUL-terminated ones.
-        let sink = unsafe { &*(env as *const LogSink) };
-        let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
-        sink.push(format!("[{}] [{}] {}", Status::from_c(status).name(), text(category), text(message).replace("%%", "%")));
-    });
-}
-
-type FixedLogger = unsafe extern "C" fn(fmi2::ComponentEnvironment, *const c_char, c_int, *const c_char, *const c_char);
-
-/// The functions of the FMU's FMI version.
-enum Api {
-    /// FMI 2.0.
-    V2(Box<Functions>),
-    /// FMI 3.0.
-    V3(Box<fmi3::Functions>),
-}
-
-/// The loaded library and the live instance; freed together in `Drop`.
+/// The live instance and what must outlive it. Fields drop in order: the instance
+/// (freed by its own `Drop`) before the sink its logger writes into, the library its
+/// functions live in and the folder the library was unpacked into.
 struct Inner {
     name: String,
-    api: Api,
-    instance: fmi2::Component,
+    major: u32,
+    instance: Mutex<Box<dyn Instance>>,
     sink: Box<LogSink>,
-    _callbacks: Option<Box<CallbackFunctions>>,
-    /// Serialises calls into the instance (a saved state may be dropped on another thread).
-    lock: Mutex<()>,
-    lib: Option<libloading::Library>,
+    _lib: libloading::Library,
     dir: tempfile::TempDir,
 }
-
-// SAFETY: the instance pointer is only used under `lock`, and an FMI instance may be
-// used from any thread as long as calls are not concurrent.
-unsafe impl Send for Inner {}
-// SAFETY: as above.
-unsafe impl Sync for Inner {}
 
 impl Inner {
     fn messages(&self) -> Vec<String> {
         self.sink.messages.lock().map(|mut m| std::mem::take(&mut *m)).unwrap_or_default()
     }
 
-    fn check(&self, function: &'static str, status: c_int) -> Result<(), FmuError> {
-        match Status::from_c(status) {
-            Status::Ok | Status::Warning => Ok(()),
-            s => {
-                let major = if matches!(self.api, Api::V3(_)) { 3 } else { 2 };
-                Err(FmuError::Call { instance: self.name.clone(), function, status: s.name_in(major), messages: self.messages() })
-            }
-        }
+    /// Runs `f` on the instance (calls serialised); a failure becomes an error naming the
+    /// function and its status, with the FMU's messages.
+    fn call<T>(&self, f: impl FnOnce(&dyn Instance) -> Ret<T>) -> Result<T, FmuError> {
+        let r = {
+            let g = self.instance.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            f(&**g)
+        };
+        r.map_err(|e| self.failed(e))
     }
-}
 
-impl Drop for Inner {
-    fn drop(&mut self) {
-        let _g = self.lock.lock();
-        // SAFETY: the instance came from this library's instantiate function and is
-        // freed once.
-        unsafe {
-            match &self.api {
-                Api::V2(f) => (f.free_instance)(self.instance),
-                Api::V3(f) => (f.free_instance)(self.instance),
-            }
-        }
-        drop(self.lib.take());
+    fn failed(&self, e: Failed) -> FmuError {
+        FmuError::Call { instance: self.name.clone(), function: e.function, status: Status::from_c(e.status).name_in(self.major), messages: self.messages() }
     }
 }
 
 /// A saved state of an imported FMU; freed with `fmi2FreeFMUstate` (`fmi3FreeFMUState`)
-/// when dropped.
+/// when dropped, before the instance (it holds the instance alive).
 struct StateHandle {
     state: FmuState,
     inner: Arc<Inner>,
@@ -322,14 +245,11 @@ unsafe impl Send for StateHandle {}
 
 impl Drop for StateHandle {
     fn drop(&mut self) {
-        let _g = self.inner.lock.lock();
-        // SAFETY: the state was made by this instance and is freed once.
-        unsafe {
-            match &self.inner.api {
-                Api::V2(f) => (f.free_fmu_state)(self.inner.instance, &mut self.state),
-                Api::V3(f) => (f.free_fmu_state)(self.inner.instance, &mut self.state),
-            }
-        };
+        let state = &mut self.state;
+        let _ = self.inner.call(|i| {
+            i.free_state(state);
+            Ok(())
+        });
     }
 }
 
@@ -458,63 +378,21 @@ impl FmuComponent {
         let sink = Box::<LogSink>::default();
         let cname = CString::new(name).map_err(|_| FmuError::Variable { instance: name.into(), message: "instance name contains NUL".into() })?;
         let token = CString::new(md.guid.clone()).unwrap_or_default();
-        let (api, instance, callbacks, function) = if v3 {
-            let fns = fmi3::Functions::bind(&lib, &origin)?;
+        let sink_ptr: *const LogSink = &*sink;
+        let instance: Option<Box<dyn Instance>> = if v3 {
             // FMI 3.0 gives the resources as a folder path with a trailing separator.
             let res = CString::new(format!("{}/", dir.path().join("resources").display())).unwrap_or_default();
-            // SAFETY: all strings are NUL-terminated and outlive the call; the sink
-            // outlives the instance (it is freed after it, in `Inner`).
-            let instance = unsafe {
-                (fns.instantiate)(
-                    cname.as_ptr(),
-                    token.as_ptr(),
-                    res.as_ptr(),
-                    false,
-                    options.logging_on,
-                    false,
-                    false,
-                    std::ptr::null(),
-                    0,
-                    (&*sink as *const LogSink) as *mut c_void,
-                    Some(fmi3::log_message),
-                    std::ptr::null(),
-                )
-            };
-            (Api::V3(Box::new(fns)), instance, None, "fmi3InstantiateCoSimulation")
+            v3::V3::instantiate(&lib, &origin, &cname, &token, &res, options.logging_on, sink_ptr)?.map(|i| Box::new(i) as Box<dyn Instance>)
         } else {
-            let fns = Functions::bind(&lib, &origin)?;
-            // SAFETY: see the module documentation: the fixed arguments of the variadic
-            // call reach a function with the five fixed parameters unchanged on this ABI.
-            let logger: fmi2::CallbackLogger =
-                Some(unsafe { std::mem::transmute::<FixedLogger, unsafe extern "C" fn(_, _, _, _, _, ...)>(log_message as FixedLogger) });
-            let callbacks = Box::new(CallbackFunctions {
-                logger,
-                allocate_memory: Some(calloc_cb),
-                free_memory: Some(free_cb),
-                step_finished: None,
-                component_environment: (&*sink as *const LogSink) as *mut c_void,
-            });
             let res = CString::new(file_uri(&dir.path().join("resources"))).unwrap_or_default();
-            // SAFETY: all strings are NUL-terminated and outlive the call; the callbacks
-            // and the sink outlive the instance (both are freed after it, in `Inner`).
-            let instance = unsafe {
-                (fns.instantiate)(
-                    cname.as_ptr(),
-                    fmi2::FmuType::CoSimulation as c_int,
-                    token.as_ptr(),
-                    res.as_ptr(),
-                    &*callbacks,
-                    fmi2::FALSE,
-                    if options.logging_on { fmi2::TRUE } else { fmi2::FALSE },
-                )
-            };
-            (Api::V2(Box::new(fns)), instance, Some(callbacks), "fmi2Instantiate")
+            v2::V2::instantiate(&lib, &origin, &cname, &token, &res, options.logging_on, sink_ptr)?.map(|i| Box::new(i) as Box<dyn Instance>)
         };
-        if instance.is_null() {
+        let Some(instance) = instance else {
             let messages = sink.messages.lock().map(|m| m.clone()).unwrap_or_default();
+            let function = if v3 { v3::V3::INSTANTIATE } else { v2::V2::INSTANTIATE };
             return Err(FmuError::Call { instance: name.into(), function, status: "a null instance", messages });
-        }
-        let inner = Inner { name: name.into(), api, instance, sink, _callbacks: callbacks, lock: Mutex::new(()), lib: Some(lib), dir };
+        };
+        let inner = Inner { name: name.into(), major: instance.major(), instance: Mutex::new(instance), sink, _lib: lib, dir };
         let variables = md
             .variables
             .iter()
@@ -565,43 +443,30 @@ impl FmuComponent {
             instance: inner.name.clone(),
             message: format!("variable `{name}` is {:?}: {what} {value:?} does not fit", v.var_type),
         };
-        let vr = [v.value_ref];
-        let cstring;
-        let _g = inner.lock.lock();
-        // SAFETY: the arrays hold one element each, as the counts say.
-        let (status, func) = unsafe {
-            match (&inner.api, v.var_type, value) {
-                (Api::V2(f), VarType::Real, ParamValue::Number(x)) => ((f.set_real)(inner.instance, vr.as_ptr(), 1, x), "fmi2SetReal"),
-                (Api::V3(f), VarType::Real, ParamValue::Number(x)) => ((f.set_float64)(inner.instance, vr.as_ptr(), 1, x, 1), "fmi3SetFloat64"),
-                (api, VarType::Integer | VarType::Int64 | VarType::Enumeration, ParamValue::Number(x)) => {
-                    let wide = v.var_type == VarType::Int64 || (v.var_type == VarType::Enumeration && matches!(api, Api::V3(_)));
-                    let limit = if wide { 2f64.powi(53) } else { i32::MAX as f64 };
-                    if x.fract() != 0.0 || x.abs() > limit {
-                        return Err(wrong("the number"));
-                    }
-                    match api {
-                        Api::V2(f) => ((f.set_integer)(inner.instance, vr.as_ptr(), 1, &(*x as c_int)), "fmi2SetInteger"),
-                        Api::V3(f) if wide => ((f.set_int64)(inner.instance, vr.as_ptr(), 1, &(*x as i64), 1), "fmi3SetInt64"),
-                        Api::V3(f) => ((f.set_int32)(inner.instance, vr.as_ptr(), 1, &(*x as i32), 1), "fmi3SetInt32"),
-                    }
+        let vr = v.value_ref;
+        match (v.var_type, value) {
+            (VarType::Real, ParamValue::Number(x)) => inner.call(|i| i.set_real(vr, *x)),
+            (VarType::Integer | VarType::Int64 | VarType::Enumeration, ParamValue::Number(x)) => {
+                let wide = self.wide(&v);
+                let limit = if wide { 2f64.powi(53) } else { i32::MAX as f64 };
+                if x.fract() != 0.0 || x.abs() > limit {
+                    return Err(wrong("the number"));
                 }
-                (Api::V2(f), VarType::Boolean, ParamValue::Bool(b)) => {
-                    let i = if *b { fmi2::TRUE } else { fmi2::FALSE };
-                    ((f.set_boolean)(inner.instance, vr.as_ptr(), 1, &i), "fmi2SetBoolean")
-                }
-                (Api::V3(f), VarType::Boolean, ParamValue::Bool(b)) => ((f.set_boolean)(inner.instance, vr.as_ptr(), 1, b, 1), "fmi3SetBoolean"),
-                (api, VarType::String, ParamValue::Text(t)) => {
-                    cstring = CString::new(t.as_str()).map_err(|_| wrong("the string"))?;
-                    let p = cstring.as_ptr();
-                    match api {
-                        Api::V2(f) => ((f.set_string)(inner.instance, vr.as_ptr(), 1, &p), "fmi2SetString"),
-                        Api::V3(f) => ((f.set_string)(inner.instance, vr.as_ptr(), 1, &p, 1), "fmi3SetString"),
-                    }
-                }
-                _ => return Err(wrong("the value")),
+                inner.call(|i| i.set_integer(vr, wide, *x as i64))
             }
-        };
-        inner.check(func, status)
+            (VarType::Boolean, ParamValue::Bool(b)) => inner.call(|i| i.set_boolean(vr, *b)),
+            (VarType::String, ParamValue::Text(t)) => {
+                let c = CString::new(t.as_str()).map_err(|_| wrong("the string"))?;
+                inner.call(|i| i.set_string(vr, &c))
+            }
+            _ => Err(wrong("the value")),
+        }
+    }
+
+    /// Whether an integer-like variable travels as 64 bits (FMI 3.0 Int64 and
+    /// enumerations) rather than 32.
+    fn wide(&self, v: &ScalarVariable) -> bool {
+        v.var_type == VarType::Int64 || (v.var_type == VarType::Enumeration && self.inner.major == 3)
     }
 
     /// `fmi2SetDebugLogging` (`fmi3SetDebugLogging`): switches the named log categories
@@ -609,52 +474,21 @@ impl FmuComponent {
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), FmuError> {
         let c: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap_or_default()).collect();
         let p: Vec<*const c_char> = c.iter().map(|c| c.as_ptr()).collect();
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: `p` holds `p.len()` NUL-terminated strings alive for the call.
-        let (s, func) = unsafe {
-            match &i.api {
-                Api::V2(f) => ((f.set_debug_logging)(i.instance, if on { fmi2::TRUE } else { fmi2::FALSE }, p.len(), p.as_ptr()), "fmi2SetDebugLogging"),
-                Api::V3(f) => ((f.set_debug_logging)(i.instance, on, p.len(), p.as_ptr()), "fmi3SetDebugLogging"),
-            }
-        };
-        i.check(func, s)
+        self.inner.call(|i| i.set_debug_logging(on, &p))
     }
 
     /// Reads an integer (or enumeration) variable by name; an FMI 3.0 Int64 outside
     /// the 32-bit range is an error.
     pub fn get_integer(&mut self, name: &str) -> Result<i32, FmuError> {
         let v = self.var(name)?.clone();
-        let vr = [v.value_ref];
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: one value reference, one output.
-        let (s, func, value) = unsafe {
-            match &i.api {
-                Api::V2(f) => {
-                    let mut out: c_int = 0;
-                    ((f.get_integer)(i.instance, vr.as_ptr(), 1, &mut out), "fmi2GetInteger", out as i64)
-                }
-                Api::V3(f) if v.var_type == VarType::Integer => {
-                    let mut out = 0i32;
-                    ((f.get_int32)(i.instance, vr.as_ptr(), 1, &mut out, 1), "fmi3GetInt32", out as i64)
-                }
-                Api::V3(f) => {
-                    let mut out = 0i64;
-                    ((f.get_int64)(i.instance, vr.as_ptr(), 1, &mut out, 1), "fmi3GetInt64", out)
-                }
-            }
-        };
-        i.check(func, s)?;
-        i32::try_from(value).map_err(|_| FmuError::Variable { instance: i.name.clone(), message: format!("`{name}` = {value} does not fit 32 bits") })
+        let wide = self.inner.major == 3 && v.var_type != VarType::Integer;
+        let value = self.inner.call(|i| i.get_integer(v.value_ref, wide))?;
+        i32::try_from(value).map_err(|_| FmuError::Variable { instance: self.inner.name.clone(), message: format!("`{name}` = {value} does not fit 32 bits") })
     }
 
     /// The FMI version of the FMU: 2 or 3.
     pub fn fmi_major_version(&self) -> u32 {
-        match self.inner.api {
-            Api::V2(_) => 2,
-            Api::V3(_) => 3,
-        }
+        self.inner.major
     }
 
     fn err(&self, e: FmuError) -> ComponentError {
@@ -684,45 +518,25 @@ impl FmuComponent {
     }
 }
 
-/// Why an FMI 2.0 `fmi2DoStep` returned `fmi2Discard`: the standard's answer is
-/// `fmi2GetBooleanStatus(fmi2Terminated)` (the FMU wants the simulation to end) and
-/// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`; both are asked, and the FMU's messages
-/// are added.
-fn discard_reason(f: &Functions, i: &Inner, t: f64) -> String {
-    const LAST_SUCCESSFUL_TIME: c_int = 2;
-    const TERMINATED: c_int = 3;
-    let (mut terminated, mut last): (c_int, f64) = (0, f64::NAN);
-    // SAFETY: status inquiries of the live instance into locals.
-    let (st, sl) = unsafe {
-        ((f.get_boolean_status)(i.instance, TERMINATED, &mut terminated), (f.get_real_status)(i.instance, LAST_SUCCESSFUL_TIME, &mut last))
-    };
-    let ok = |s: c_int| matches!(Status::from_c(s), Status::Ok | Status::Warning);
-    let why = match (ok(st), terminated != 0) {
-        (true, true) => "the FMU asks to end the simulation (fmi2GetBooleanStatus(fmi2Terminated) = fmi2True)".to_string(),
-        (true, false) => "the FMU did not carry out the step (fmi2Terminated = fmi2False: it may accept a shorter step, which this master does not try)".to_string(),
-        (false, _) => format!("the FMU did not carry out the step and gives no reason (fmi2GetBooleanStatus(fmi2Terminated) returned {})", Status::from_c(st).name()),
-    };
-    let when = if ok(sl) && last.is_finite() { format!("; its last successful time is t = {last} s") } else { String::new() };
-    let messages = i.messages();
-    let said = if messages.is_empty() { String::new() } else { format!("; the FMU said: {}", messages.join(" | ")) };
-    format!("fmi2DoStep returned fmi2Discard at t = {t} s: {why}{when}{said}")
-}
-
-unsafe extern "C" fn calloc_cb(n: usize, size: usize) -> *mut c_void {
-    // SAFETY: plain C allocation, as FMI's allocateMemory asks (zeroed).
-    unsafe { libc_calloc(n, size) }
-}
-
-unsafe extern "C" fn free_cb(p: *mut c_void) {
-    // SAFETY: `p` came from `calloc_cb` (or is null).
-    unsafe { libc_free(p) }
-}
-
-extern "C" {
-    #[link_name = "calloc"]
-    fn libc_calloc(n: usize, size: usize) -> *mut c_void;
-    #[link_name = "free"]
-    fn libc_free(p: *mut c_void);
+/// The message for a step that did not complete.
+fn refusal_text(inner: &Inner, t: f64, r: StepRefused) -> String {
+    match r {
+        StepRefused::Call(e) => inner.failed(e).to_string(),
+        StepRefused::Discard { terminated, last_successful_time } => {
+            let why = match terminated {
+                Ok(true) => "the FMU asks to end the simulation (fmi2GetBooleanStatus(fmi2Terminated) = fmi2True)".to_string(),
+                Ok(false) => "the FMU did not carry out the step (fmi2Terminated = fmi2False: it may accept a shorter step, which this master does not try)".to_string(),
+                Err(s) => format!("the FMU did not carry out the step and gives no reason (fmi2GetBooleanStatus(fmi2Terminated) returned {})", Status::from_c(s).name()),
+            };
+            let when = last_successful_time.map(|t| format!("; its last successful time is t = {t} s")).unwrap_or_default();
+            let messages = inner.messages();
+            let said = if messages.is_empty() { String::new() } else { format!("; the FMU said: {}", messages.join(" | ")) };
+            format!("fmi2DoStep returned fmi2Discard at t = {t} s: {why}{when}{said}")
+        }
+        StepRefused::Terminate { reached } => format!("fmi3DoStep asks to terminate the simulation (reached t = {reached} s)"),
+        StepRefused::Event => "fmi3DoStep asks for event handling, which a co-simulation without event mode cannot give".into(),
+        StepRefused::Early { reached } => format!("fmi3DoStep returned early at t = {reached} s, which was not allowed"),
+    }
 }
 
 impl Component for FmuComponent {
@@ -739,70 +553,39 @@ impl Component for FmuComponent {
     }
 
     fn set_real(&mut self, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: one value reference, one value.
-        let (s, func) = unsafe {
-            match &i.api {
-                Api::V2(f) => ((f.set_real)(i.instance, &vr, 1, &value), "fmi2SetReal"),
-                Api::V3(f) => ((f.set_float64)(i.instance, &vr, 1, &value, 1), "fmi3SetFloat64"),
-            }
-        };
-        i.check(func, s).map_err(|e| self.err(e))
+        self.inner.call(|i| i.set_real(vr, value)).map_err(|e| self.err(e))
     }
 
     fn get_real(&mut self, vr: ValueRef) -> Result<f64, ComponentError> {
-        let mut out = 0.0;
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: one value reference, one output.
-        let (s, func) = unsafe {
-            match &i.api {
-                Api::V2(f) => ((f.get_real)(i.instance, &vr, 1, &mut out), "fmi2GetReal"),
-                Api::V3(f) => ((f.get_float64)(i.instance, &vr, 1, &mut out, 1), "fmi3GetFloat64"),
-            }
-        };
-        i.check(func, s).map_err(|e| self.err(e))?;
-        Ok(out)
+        self.inner.call(|i| i.get_real(vr)).map_err(|e| self.err(e))
     }
 
     fn accepts_input_derivatives(&self) -> bool {
-        matches!(self.inner.api, Api::V2(_)) && self.md.can_interpolate_inputs
+        self.inner.major == 2 && self.md.can_interpolate_inputs
     }
 
     fn set_real_input_derivative(&mut self, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
-        let Api::V2(f) = &self.inner.api else {
-            return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "input derivatives (FMI 3.0 holds inputs over a step)".into() });
-        };
-        if !self.md.can_interpolate_inputs {
+        if !self.md.can_interpolate_inputs && self.inner.major == 2 {
             return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "input derivatives (canInterpolateInputs is false)".into() });
         }
-        let order: c_int = 1;
-        let _g = self.inner.lock.lock();
-        // SAFETY: one value reference, one order, one value.
-        let s = unsafe { (f.set_real_input_derivatives)(self.inner.instance, &vr, 1, &order, &value) };
-        self.inner.check("fmi2SetRealInputDerivatives", s).map_err(|e| self.err(e))
+        let mut none = false;
+        let r = self.inner.call(|i| {
+            i.set_real_input_derivative(vr, value).unwrap_or_else(|| {
+                none = true;
+                Ok(())
+            })
+        });
+        if none {
+            return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "input derivatives (FMI 3.0 holds inputs over a step)".into() });
+        }
+        r.map_err(|e| self.err(e))
     }
 
     fn enter_initialization(&mut self, start_time: f64) -> Result<(), ComponentError> {
         if self.entered.is_some() {
             return Ok(());
         }
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: calls on the live instance in the order the standard asks.
-        let r = unsafe {
-            match &i.api {
-                Api::V2(f) => i
-                    .check("fmi2SetupExperiment", (f.setup_experiment)(i.instance, fmi2::FALSE, 0.0, start_time, fmi2::FALSE, 0.0))
-                    .and_then(|_| i.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(i.instance))),
-                Api::V3(f) => {
-                    i.check("fmi3EnterInitializationMode", (f.enter_initialization_mode)(i.instance, false, 0.0, start_time, false, 0.0))
-                }
-            }
-        };
-        drop(_g);
-        r.map_err(|e| self.err(e))?;
+        self.inner.call(|i| i.enter_initialization(start_time)).map_err(|e| self.err(e))?;
         self.entered = Some(start_time);
         Ok(())
     }
@@ -818,51 +601,17 @@ impl Component for FmuComponent {
             }
             Some(_) => {}
         }
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: the instance is in initialisation mode.
-        let r = unsafe {
-            match &i.api {
-                Api::V2(f) => i.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(i.instance)),
-                Api::V3(f) => i.check("fmi3ExitInitializationMode", (f.exit_initialization_mode)(i.instance)),
-            }
-        };
-        drop(_g);
-        r.map_err(|e| self.err(e))?;
+        self.inner.call(|i| i.exit_initialization()).map_err(|e| self.err(e))?;
         self.initialized = true;
         Ok(())
     }
 
     fn do_step(&mut self, t: f64, dt: f64) -> Result<(), ComponentError> {
-        let i = &self.inner;
-        let failed = |message: String| ComponentError::StepFailed { component: i.name.clone(), time: t, message };
-        let _g = i.lock.lock();
-        match &i.api {
-            Api::V2(f) => {
-                // SAFETY: a step of the live instance.
-                let s = unsafe { (f.do_step)(i.instance, t, dt, fmi2::TRUE) };
-                if Status::from_c(s) == Status::Discard {
-                    return Err(failed(discard_reason(f, i, t)));
-                }
-                i.check("fmi2DoStep", s).map_err(|e| failed(e.to_string()))
-            }
-            Api::V3(f) => {
-                let (mut event, mut terminate, mut early, mut reached) = (false, false, false, t);
-                // SAFETY: a step of the live instance; the out-parameters are locals.
-                let s = unsafe { (f.do_step)(i.instance, t, dt, true, &mut event, &mut terminate, &mut early, &mut reached) };
-                i.check("fmi3DoStep", s).map_err(|e| failed(e.to_string()))?;
-                if terminate {
-                    return Err(failed(format!("fmi3DoStep asks to terminate the simulation (reached t = {reached} s)")));
-                }
-                if event {
-                    return Err(failed("fmi3DoStep asks for event handling, which a co-simulation without event mode cannot give".into()));
-                }
-                if early {
-                    return Err(failed(format!("fmi3DoStep returned early at t = {reached} s, which was not allowed")));
-                }
-                Ok(())
-            }
-        }
+        let r = {
+            let g = self.inner.instance.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            g.do_step(t, dt)
+        };
+        r.map_err(|r| ComponentError::StepFailed { component: self.inner.name.clone(), time: t, message: refusal_text(&self.inner, t, r) })
     }
 
     fn can_save_state(&self) -> bool {
@@ -873,18 +622,7 @@ impl Component for FmuComponent {
         if !self.md.can_get_and_set_state {
             return Err(self.no_state("saving its state"));
         }
-        let mut state: FmuState = std::ptr::null_mut();
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: a null `state` asks the FMU for a new one.
-        let (s, func) = unsafe {
-            match &i.api {
-                Api::V2(f) => ((f.get_fmu_state)(i.instance, &mut state), "fmi2GetFMUstate"),
-                Api::V3(f) => ((f.get_fmu_state)(i.instance, &mut state), "fmi3GetFMUState"),
-            }
-        };
-        i.check(func, s).map_err(|e| self.err(e))?;
-        drop(_g);
+        let state = self.inner.call(|i| i.get_state()).map_err(|e| self.err(e))?;
         Ok(SavedState::new(StateHandle { state, inner: self.inner.clone() }))
     }
 
@@ -892,60 +630,23 @@ impl Component for FmuComponent {
         if !self.md.can_get_and_set_state {
             return Err(self.no_state("restoring its state"));
         }
-        let h = self.state_of(state)?;
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: the state was made by this instance and is alive.
-        let (s, func) = unsafe {
-            match &i.api {
-                Api::V2(f) => ((f.set_fmu_state)(i.instance, h.state), "fmi2SetFMUstate"),
-                Api::V3(f) => ((f.set_fmu_state)(i.instance, h.state), "fmi3SetFMUState"),
-            }
-        };
-        i.check(func, s).map_err(|e| self.err(e))
+        let h = self.state_of(state)?.state;
+        self.inner.call(|i| i.set_state(h)).map_err(|e| self.err(e))
     }
 
     fn serialize_state(&mut self, state: &SavedState) -> Result<Vec<u8>, ComponentError> {
         if !self.md.can_serialize_state {
             return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "state serialisation (canSerializeFMUstate is false)".into() });
         }
-        let h = self.state_of(state)?;
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        let mut size = 0usize;
-        // SAFETY: the state is alive; the buffer has the size the FMU asked for.
-        let bytes = unsafe {
-            match &i.api {
-                Api::V2(f) => i.check("fmi2SerializedFMUstateSize", (f.serialized_fmu_state_size)(i.instance, h.state, &mut size)).and_then(|_| {
-                    let mut buf = vec![0u8; size];
-                    i.check("fmi2SerializeFMUstate", (f.serialize_fmu_state)(i.instance, h.state, buf.as_mut_ptr().cast(), size)).map(|_| buf)
-                }),
-                Api::V3(f) => i.check("fmi3SerializedFMUStateSize", (f.serialized_fmu_state_size)(i.instance, h.state, &mut size)).and_then(|_| {
-                    let mut buf = vec![0u8; size];
-                    i.check("fmi3SerializeFMUState", (f.serialize_fmu_state)(i.instance, h.state, buf.as_mut_ptr(), size)).map(|_| buf)
-                }),
-            }
-        };
-        drop(_g);
-        bytes.map_err(|e| self.err(e))
+        let h = self.state_of(state)?.state;
+        self.inner.call(|i| i.serialize_state(h)).map_err(|e| self.err(e))
     }
 
     fn deserialize_state(&mut self, bytes: &[u8]) -> Result<SavedState, ComponentError> {
         if !self.md.can_serialize_state {
             return Err(ComponentError::Unsupported { component: self.inner.name.clone(), what: "state serialisation (canSerializeFMUstate is false)".into() });
         }
-        let mut state: FmuState = std::ptr::null_mut();
-        let i = &self.inner;
-        let _g = i.lock.lock();
-        // SAFETY: the bytes are read only; a null `state` asks for a new one.
-        let (s, func) = unsafe {
-            match &i.api {
-                Api::V2(f) => ((f.deserialize_fmu_state)(i.instance, bytes.as_ptr().cast(), bytes.len(), &mut state), "fmi2DeSerializeFMUstate"),
-                Api::V3(f) => ((f.deserialize_fmu_state)(i.instance, bytes.as_ptr(), bytes.len(), &mut state), "fmi3DeserializeFMUState"),
-            }
-        };
-        i.check(func, s).map_err(|e| self.err(e))?;
-        drop(_g);
+        let state = self.inner.call(|i| i.deserialize_state(bytes)).map_err(|e| self.err(e))?;
         Ok(SavedState::new(StateHandle { state, inner: self.inner.clone() }))
     }
 }
@@ -953,14 +654,10 @@ impl Component for FmuComponent {
 impl Drop for FmuComponent {
     fn drop(&mut self) {
         if self.initialized {
-            let _g = self.inner.lock.lock();
-            // SAFETY: ending the simulation of the live instance; the status does not matter.
-            unsafe {
-                match &self.inner.api {
-                    Api::V2(f) => (f.terminate)(self.inner.instance),
-                    Api::V3(f) => (f.terminate)(self.inner.instance),
-                }
-            };
+            let _ = self.inner.call(|i| {
+                i.terminate();
+                Ok(())
+            });
         }
     }
 }
