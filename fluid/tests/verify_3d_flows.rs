@@ -115,9 +115,11 @@ fn first_sloshing_period_free_slip_3d() {
 /// The same release with the real no-slip front and back walls 62 mm apart: the period
 /// and the decay rate, against the Stokes-layer estimate (front/back walls on top of
 /// the free-slip tank's bottom and end walls). Reported; asserted only loosely (the
-/// 0.7 mm water layer is far below the 11.5 mm spacing).
+/// 0.7 mm water layer is far below the 11.5 mm spacing). Measured: 1.9232 s, -0.18%
+/// (free slip -0.79%: the walls lengthen it 0.61%, theory 0.60%); decay rate 0.2578 /s
+/// against 0.0257 /s laminar (11,871 steps, 1162 s on the shared machine).
 #[test]
-#[ignore = "slow (about 11,700 steps of 3120 fluid particles; not yet completed on the shared machine, estimated 20-30 minutes on two idle cores): run with `cargo test --release -p slosh-fluid --test verify_3d_flows -- --ignored --nocapture first_sloshing_period_no_slip_3d`"]
+#[ignore = "slow (about 11,900 steps of 3120 fluid particles; 1162 s on the shared machine): run with `cargo test --release -p slosh-fluid --test verify_3d_flows -- --ignored --nocapture first_sloshing_period_no_slip_3d`"]
 fn first_sloshing_period_no_slip_3d() {
     let cfg = tank(false, 8.96e-7, 998.0);
     let t0 = std::time::Instant::now();
