@@ -162,7 +162,7 @@ pub fn run_series(dir: &Path) -> Result<MomentSeries> {
     if !file.is_file() {
         bail!("run `{}` has no timeseries.csv", dir.display());
     }
-    let mut c = crate::common_columns(&file, &["t_s", "phi_rad", "phi_dot_rad_s", "q_fluid_nm"])?;
+    let mut c = crate::record::read_columns(&file, &["t_s", "phi_rad", "phi_dot_rad_s", "q_fluid_nm"])?;
     let q = c.pop().unwrap_or_default();
     let phi_dot = c.pop().unwrap_or_default();
     let phi = c.pop().unwrap_or_default();

@@ -69,7 +69,7 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         if r.interrupted {
             bail!("condition `{}` was interrupted (its checkpoint is in `{}`): continue with the same command and --resume", c.label, dir.display());
         }
-        let ts = crate::common_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
+        let ts = crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
         // A liquid run with a measured roll: its moment and energy budget against the
         // moment the record implies (`slosh analyse`), in `<label>/analysis/`.
         if case.reference.is_some() && case.fluid.is_some() {
@@ -181,4 +181,13 @@ pub fn check_conditions(conditions: &[Condition]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Reads a preset: a JSON object `{"key.path": value, ...}` of case overrides (keys
+/// starting with `_` are comments).
+pub fn preset_overrides(path: &Path) -> Result<Vec<String>> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
+    let obj = v.as_object().ok_or_else(|| anyhow::anyhow!("preset `{}` must be a JSON object", path.display()))?;
+    Ok(obj.iter().filter(|(k, _)| !k.starts_with('_')).map(|(k, v)| format!("{k}={v}")).collect())
 }

@@ -274,3 +274,21 @@ pub fn cosimulation_in(case: &Case, out: Option<&std::path::Path>) -> Result<CoS
     }
     Ok(sim)
 }
+
+/// Everything `slosh run` would refuse from the files alone (what `slosh check` checks
+/// after the cost): the tables cover the run, the whole co-simulation builds (every
+/// table read, components, connections, sub-step names, scheme), the reference reads.
+pub fn check_like_run(c: &Case) -> Result<()> {
+    crate::case::check_tables(c)?;
+    // Building the co-simulation reads every table the case names, connects the
+    // variables by name, causality and type, and refuses a scheme a component cannot
+    // take (an implicit one for a component that cannot save its state).
+    cosimulation(c)?;
+    // What an FMU refuses at initialisation from its parameters and files alone (a
+    // missing mass_motion_file, say), `check` refuses too.
+    initialize_fmu_alone(c)?;
+    if let Some(r) = &c.reference {
+        crate::reference::RollHistory::load(c, r)?;
+    }
+    Ok(())
+}

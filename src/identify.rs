@@ -159,7 +159,7 @@ impl Problem<'_> {
         }
         let case = self.case(factors, plot)?;
         run::run(&case, dir, false)?;
-        let c = crate::common_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
+        let c = crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
         let (t0, t1) = self.window;
         let r: Vec<f64> = c[0]
             .iter()

@@ -1,23 +1,8 @@
-//! `slosh`: partitioned co-simulation of a rolling sloshing tank (SPHERIC Test 9).
+//! `slosh`: partitioned co-simulation of a rolling sloshing tank (SPHERIC Test 9): the
+//! command line over the `slosh` library (argument parsing and dispatch only).
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)] // units in brackets and <placeholders> are help text for clap
 
-mod analyse;
-mod bench;
-mod benchmark;
-mod build;
-mod case;
-mod fmu_cmd;
-mod identify;
-mod limits;
-mod moment_plot;
-mod num;
-mod plot;
-mod reference;
-mod run;
-mod stability;
-mod sweep;
-mod validate;
-mod vv;
+use slosh::{analyse, bench, benchmark, build, case, fmu_cmd, identify, limits, num, run, stability, sweep, validate};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -396,7 +381,7 @@ fn real_main() -> Result<bool> {
             }
             benchmark::check_conditions(&conditions)?;
             let preset_file = PathBuf::from("cases/presets").join(format!("{preset}.json"));
-            let mut all = preset_overrides(&preset_file)?;
+            let mut all = benchmark::preset_overrides(&preset_file)?;
             all.extend(overrides);
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(format!("benchmark_{name}_{preset}")));
             benchmark::run_benchmark(&conditions, &all, &out, !quiet, resume)?;
@@ -454,55 +439,11 @@ fn real_main() -> Result<bool> {
             let report = cost.report();
             cost.enforce(force).map_err(|e| anyhow::anyhow!("{}: {e}
 {report}", case.display()))?;
-            check_like_run(&c)?;
+            build::check_like_run(&c)?;
             println!("{}: ok ({} s, coupling step {} s)", case.display(), num::fmt(c.end_time - c.start_time), num::fmt(c.coupling.dt));
             print!("{report}");
             Ok(true)
         }
         Command::Fmu { command } => fmu_cmd::run(command).map(|()| true),
     }
-}
-
-/// Everything `slosh run` would refuse from the files alone: the tables cover the
-/// run, the whole co-simulation builds (every table read, components, connections,
-/// sub-step names, scheme), the reference reads.
-fn check_like_run(c: &case::Case) -> Result<()> {
-    case::check_tables(c)?;
-    // Building the co-simulation reads every table the case names, connects the
-    // variables by name, causality and type, and refuses a scheme a component cannot
-    // take (an implicit one for a component that cannot save its state).
-    build::cosimulation(c)?;
-    // What an FMU refuses at initialisation from its parameters and files alone (a
-    // missing mass_motion_file, say), `check` refuses too.
-    build::initialize_fmu_alone(c)?;
-    if let Some(r) = &c.reference {
-        reference::RollHistory::load(c, r)?;
-    }
-    Ok(())
-}
-
-/// Reads a preset: a JSON object `{"key.path": value, ...}` of case overrides.
-fn preset_overrides(path: &std::path::Path) -> Result<Vec<String>> {
-    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
-    let obj = v.as_object().ok_or_else(|| anyhow::anyhow!("preset `{}` must be a JSON object", path.display()))?;
-    Ok(obj.iter().filter(|(k, _)| !k.starts_with('_')).map(|(k, v)| format!("{k}={v}")).collect())
-}
-
-/// Reads named numeric columns of a CSV file written by a run.
-pub(crate) fn common_columns(path: &std::path::Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| anyhow::anyhow!("`{}`: {e}", path.display()))?;
-    let h = rdr.headers()?.clone();
-    let idx = names
-        .iter()
-        .map(|n| h.iter().position(|x| x == *n).ok_or_else(|| anyhow::anyhow!("`{}` has no column `{n}`", path.display())))
-        .collect::<Result<Vec<_>>>()?;
-    let mut out = vec![Vec::new(); names.len()];
-    for r in rdr.records() {
-        let r = r?;
-        for (k, &i) in idx.iter().enumerate() {
-            out[k].push(r[i].parse::<f64>().unwrap_or(f64::NAN));
-        }
-    }
-    Ok(out)
 }

@@ -725,7 +725,7 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
     }
     if case.output.plot && case.fluid.is_some() && t_hist.len() > 1 {
         // From the written time series, so a resumed run draws its whole history.
-        let c = crate::common_columns(&ts_path, &["t_s", "q_fluid_nm"])?;
+        let c = crate::record::read_columns(&ts_path, &["t_s", "q_fluid_nm"])?;
         let title = format!("{}: moment of the liquid on the tank ({})", case.name, plot::run_label(case));
         moment_plot::moment(&out.join("moment.png"), &title, &c[0], &c[1]).context("drawing moment.png")?;
     }

@@ -189,7 +189,7 @@ pub fn sweep(cases: &[Case], param: &str, values: &[String], out: &Path, progres
         };
         let ts = dir.join("timeseries.csv");
         if ts.is_file() {
-            if let Ok(c) = crate::common_columns(&ts, &["t_s", "phi_rad"]) {
+            if let Ok(c) = crate::record::read_columns(&ts, &["t_s", "phi_rad"]) {
                 let deg: Vec<f64> = c[1].iter().map(|p| p.to_degrees()).collect();
                 histories.push((format!("{param} = {value}"), c[0].clone(), deg));
             }

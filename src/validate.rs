@@ -617,7 +617,7 @@ fn outcome(smp: &Sample, out: &Path, water: &crate::reference::RollHistory) -> O
             o.max_deg = [s["max_abs_phi_deg"]["0-20"].as_f64(), s["max_abs_phi_deg"]["0-30"].as_f64()];
             o.wall_s = s["wall_time_s"].as_f64();
             if smp.liquid == "water" {
-                if let Ok(c) = crate::common_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"]) {
+                if let Ok(c) = crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"]) {
                     let rms = |t_end: f64| {
                         let (mut sum, mut n) = (0.0, 0usize);
                         for (t, p) in c[0].iter().zip(&c[1]) {
@@ -744,7 +744,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     let pf = dir.join("plan.json");
     let text = std::fs::read_to_string(&pf).with_context(|| format!("--merge: cannot read `{}` (the plan `slosh validate --write-jobs` or a run writes)", pf.display()))?;
     let plan: Plan = serde_json::from_str(&text).map_err(|e| anyhow!("`{}`: {e}", pf.display()))?;
-    let rec = crate::common_columns(&plan.record, &["t_s", "roll_empty_deg", "roll_water_deg"]).with_context(|| format!("the record `{}`", plan.record.display()))?;
+    let rec = crate::record::read_columns(&plan.record, &["t_s", "roll_empty_deg", "roll_water_deg"]).with_context(|| format!("the record `{}`", plan.record.display()))?;
     let hist = |col: usize| crate::reference::RollHistory { t: rec[0].clone(), phi_deg: rec[col].clone() };
     let (empty_m, water_m) = (hist(1), hist(2));
     let mut measured = BTreeMap::new();

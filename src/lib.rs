@@ -1,0 +1,33 @@
+//! `slosh`: partitioned co-simulation of a rolling sloshing tank (SPHERIC Test 9), as
+//! a library. The program `slosh` (`src/main.rs`) is a thin command line over it: it
+//! parses the arguments and calls these modules.
+//!
+//! - [`case`]: the case file, typed and validated ([`case::Case::load_with`]).
+//! - [`build`]: the case's components and the co-simulation that couples them.
+//! - [`run`]: the run loop, its checkpoints and resume.
+//! - [`record`]: the time series of a run read back from a run's folder.
+//! - [`sweep`], [`identify`], [`benchmark`], [`stability`], [`analyse`], [`validate`]:
+//!   the studies made of runs; [`reference`], [`plot`], [`moment_plot`], [`vv`]: their
+//!   figures; [`limits`]: what a run will cost; [`bench`]: the solver's speed;
+//!   [`fmu_cmd`]: FMU export.
+#![warn(missing_docs)]
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)] // units in brackets and <placeholders> are help text for clap
+
+pub mod analyse;
+pub mod bench;
+pub mod benchmark;
+pub mod build;
+pub mod case;
+pub mod fmu_cmd;
+pub mod identify;
+pub mod limits;
+pub mod moment_plot;
+pub mod num;
+pub mod plot;
+pub mod record;
+pub mod reference;
+pub mod run;
+pub mod stability;
+pub mod sweep;
+pub mod validate;
+pub mod vv;

@@ -1,0 +1,44 @@
+//! The application as a library: a shipped case loaded and run through `slosh`'s
+//! modules, without the program, against independent references.
+
+mod common;
+
+use common::*;
+
+use slosh::case::Case;
+
+/// The shallow-water liquid held at 5 deg stays at rest: every row's moment is the
+/// trapezoid's weight moment of `slosh_reference` (closed form, independent of the
+/// solver).
+#[test]
+fn a_static_tilt_run_in_the_library_gives_the_exact_moment() {
+    let case = Case::load_with(&root().join("cases/verify/static_tilt_5deg_sw.json"), &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let r = slosh::run::run(&case, dir.path(), false).unwrap();
+    assert_eq!(r.summary["status"], "completed");
+    let c = slosh::record::read_columns(&dir.path().join("timeseries.csv"), &["t_s", "q_fluid_nm"]).unwrap();
+    let exact = slosh_reference::tank::TiltedTank::spheric9_water().moment_wet(5f64.to_radians()).unwrap();
+    assert!((exact - 1.369).abs() < 5e-4, "{exact}");
+    assert_eq!(c[1].len(), 201);
+    let worst = c[1].iter().map(|q| (q - exact).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-10, "worst deviation {worst} N m from {exact} N m");
+}
+
+/// The linear-theory water case run by the library and by the program: the same time
+/// series to the byte, and the same figures in the summary.
+#[test]
+fn the_library_and_the_program_give_the_same_water_run() {
+    let file = root().join("cases/spheric9_water_linear.json");
+    let dir = tempfile::tempdir().unwrap();
+    let (lib, cli) = (dir.path().join("lib"), dir.path().join("cli"));
+    let case = Case::load_with(&file, &["end_time=10".to_string()]).unwrap();
+    let r = slosh::run::run(&case, &lib, false).unwrap();
+    let o = slosh(&["run", file.to_str().unwrap(), "--set", "end_time=10", "--quiet", "--out", cli.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (std::fs::read(lib.join("timeseries.csv")).unwrap(), std::fs::read(cli.join("timeseries.csv")).unwrap());
+    assert!(a == b, "the library's and the program's timeseries.csv differ");
+    let s = json(&cli.join("summary.json"));
+    assert_eq!(r.summary["max_abs_phi_deg"], s["max_abs_phi_deg"]);
+    assert_eq!(r.summary["reference"], s["reference"]);
+    assert!(s["max_abs_phi_deg"]["all"].as_f64().unwrap() > 1.0);
+}
