@@ -58,10 +58,10 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         let status = previous.as_ref().and_then(|s| s["status"].as_str().map(str::to_string)).unwrap_or_default();
         let r = if status == "completed" && previous.as_ref().is_some_and(|s| s["case"] == case.name) {
             eprintln!("benchmark: {} already completed in `{}`", c.label, dir.display());
-            run::RunResult { summary: previous.expect("read above"), out: dir.clone(), interrupted: false }
+            run::RunResult { summary: previous.expect("read above"), out: dir.clone(), interrupted: false, record: None, coupling: None, failure: None }
         } else if resume && dir.join("checkpoint").join("master.json").is_file() {
             eprintln!("benchmark: resuming {} from its checkpoint in `{}`", c.label, dir.display());
-            run::resume(&dir, progress, None, false).with_context(|| format!("condition `{}`", c.label))?
+            run::resume(&dir, progress, None, false, false).with_context(|| format!("condition `{}`", c.label))?
         } else {
             eprintln!("benchmark: running {} ({})", c.label, c.case.display());
             run::run(&case, &dir, progress).with_context(|| format!("condition `{}`", c.label))?

@@ -292,7 +292,7 @@ fn real_main() -> Result<bool> {
                     if !overrides.is_empty() {
                         anyhow::bail!("--set cannot be combined with --resume (the checkpoint keeps the run's overrides)");
                     }
-                    run::resume(&dir, !quiet, until, force)?
+                    run::resume(&dir, !quiet, until, force, false)?
                 }
                 (None, Some(case)) => {
                     let c = case::Case::load_with(&case, &overrides)?;
@@ -308,6 +308,7 @@ fn real_main() -> Result<bool> {
                         until,
                         force,
                         overwrite,
+                        record: false,
                     };
                     run::run_with(&c, &out, &opts)?
                 }

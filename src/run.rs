@@ -17,6 +17,7 @@ use crate::build;
 use crate::case::Case;
 use crate::moment_plot;
 use crate::plot;
+use crate::record::Record;
 use crate::reference::{RollHistory, WindowMaxima};
 
 /// The columns of `timeseries.csv`, in order.
@@ -59,6 +60,14 @@ pub struct RunResult {
     pub out: PathBuf,
     /// The run was stopped by SIGINT or SIGTERM.
     pub interrupted: bool,
+    /// The rows of `timeseries.csv` this run wrote, in memory ([`RunOptions::record`]);
+    /// a resumed run's since it resumed.
+    pub record: Option<Record>,
+    /// The rows of `coupling.csv` likewise (implicit schemes).
+    pub coupling: Option<Record>,
+    /// Why the run stopped short, when it failed after its first step (only from
+    /// [`attempt`]: the others return it as their error).
+    pub failure: Option<anyhow::Error>,
 }
 
 /// How to run, beyond the case.
@@ -75,6 +84,8 @@ pub struct RunOptions {
     /// Clear another run's files from the output folder first (otherwise such a
     /// folder is refused).
     pub overwrite: bool,
+    /// Keep the time series in memory too ([`RunResult::record`]).
+    pub record: bool,
 }
 
 /// Ports read for each row; `None` where the structure lacks the variable.
@@ -253,21 +264,49 @@ fn verify_checkpoint_files(out: &Path, cp: &CheckpointFile) -> Result<()> {
     Ok(())
 }
 
-/// Runs `case`, writing into `out` (created if needed), with the case's checkpoint
-/// interval.
+/// Runs `case`, writing into `out` (created if needed, another run's files in it
+/// replaced), with the case's checkpoint interval, and keeps its [`Record`].
 pub fn run(case: &Case, out: &Path, progress: bool) -> Result<RunResult> {
-    // The callers (sweep, identify, benchmark) own their run folders.
-    let opts = RunOptions { progress, checkpoint_every: case.output.checkpoint_every, overwrite: true, ..Default::default() };
-    run_with(case, out, &opts)
+    run_with(case, out, &study_options(case, progress))
+}
+
+/// The options of a run that a study (sweep, identify, benchmark) makes in a folder of
+/// its own: the case's checkpoint interval, the folder cleared, the record kept.
+pub fn study_options(case: &Case, progress: bool) -> RunOptions {
+    RunOptions { progress, checkpoint_every: case.output.checkpoint_every, overwrite: true, record: true, ..Default::default() }
 }
 
 /// Runs `case` with options.
 pub fn run_with(case: &Case, out: &Path, opts: &RunOptions) -> Result<RunResult> {
-    execute(case, out, opts, None)
+    attempt(case, out, opts)?.into_result()
+}
+
+/// Runs `case` with options, and observers of the caller's besides the run's own.
+pub fn run_observed(case: &Case, out: &Path, opts: &RunOptions, observers: &mut [&mut dyn Observer]) -> Result<RunResult> {
+    execute(case, out, opts, None, observers)?.into_result()
+}
+
+/// Runs `case` with options; a failure after the first step is in
+/// [`RunResult::failure`], with the summary and record so far (an error is a run
+/// refused or failed before its first step).
+pub fn attempt(case: &Case, out: &Path, opts: &RunOptions) -> Result<RunResult> {
+    execute(case, out, opts, None, &mut [])
+}
+
+impl RunResult {
+    /// The result, or the run's failure as an error.
+    pub fn into_result(mut self) -> Result<Self> {
+        match self.failure.take() {
+            Some(e) => Err(e),
+            None => Ok(self),
+        }
+    }
 }
 
 /// Continues the run in `out` from its last checkpoint; `until` may stop it again.
-pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool) -> Result<RunResult> {
+/// With `keep_record`, [`RunResult::record`] holds the rows written since it resumed
+/// (the whole history is `timeseries.csv`).
+pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool, keep_record: bool) -> Result<RunResult> {
     let dir = checkpoint_folder(out)?;
     let meta_path = dir.join("master.json");
     let text = std::fs::read_to_string(&meta_path).with_context(|| format!("cannot read checkpoint `{}`", meta_path.display()))?;
@@ -287,9 +326,9 @@ pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool) -> Re
         let p = dir.join(format!("{name}.state"));
         components.push((name.clone(), std::fs::read(&p).with_context(|| format!("cannot read `{}`", p.display()))?));
     }
-    let opts = RunOptions { progress, checkpoint_every: cp.checkpoint_every, until, force, overwrite: false };
+    let opts = RunOptions { progress, checkpoint_every: cp.checkpoint_every, until, force, overwrite: false, record: keep_record };
     let restart = (Checkpoint { master: cp.master, components }, cp.recorder, cp.run_id);
-    execute(&case, out, &opts, Some(restart))
+    execute(&case, out, &opts, Some(restart), &mut [])?.into_result()
 }
 
 /// The process's peak resident memory so far [MB] (`VmHWM` of `/proc/self/status`;
@@ -377,11 +416,6 @@ fn open_csv(path: &Path, header: &[&str], resume_at: Option<u64>) -> Result<csv:
     }
 }
 
-fn csv_len(w: &mut csv::Writer<BufWriter<File>>) -> Result<u64> {
-    w.flush()?;
-    Ok(w.get_ref().get_ref().metadata()?.len())
-}
-
 /// Seconds between progress lines when stderr is not a terminal
 /// (`SLOSH_PROGRESS_SECONDS`, 5 by default).
 fn progress_interval() -> f64 {
@@ -404,8 +438,453 @@ fn check_until(until: Option<f64>, from: f64) -> Result<()> {
     Ok(())
 }
 
-fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoint, RecorderState, String)>) -> Result<RunResult> {
-    let resuming = restart.is_some();
+/// One step of a run as the loop hands it to its [`Observer`]s (index 0 is the initial
+/// state of a new run).
+#[derive(Debug)]
+pub struct Step<'a> {
+    /// The coupling step's index (0: the start).
+    pub index: u64,
+    /// The time at its end [s].
+    pub t: f64,
+    /// Its row of `timeseries.csv` ([`COLUMNS`]; NaN where a value is missing), on the
+    /// steps that write one (every `output.every` steps, the last and the first).
+    pub row: Option<&'a [f64; COLUMNS.len()]>,
+    /// The implicit coupling's residual after each sub-iteration (empty otherwise).
+    pub residual_history: &'a [f64],
+    /// A checkpoint is taken after this step: files must be complete on disk.
+    pub checkpoint: bool,
+}
+
+/// The end of a run as its [`Observer`]s see it.
+#[derive(Debug)]
+pub struct Finish<'a> {
+    /// The summary (as written to `summary.json`).
+    pub summary: &'a serde_json::Value,
+    /// Every step's time [s] since the run's start (a resumed run's whole history).
+    pub t: &'a [f64],
+    /// Every step's roll angle [deg], likewise.
+    pub phi_deg: &'a [f64],
+    /// The case's measured roll, when it names one.
+    pub reference: Option<&'a RollHistory>,
+}
+
+/// What is fed the steps of a run and its end: the files a run writes (the CSV files,
+/// the summary, the plots), its in-memory [`Record`], or a caller's own.
+pub trait Observer {
+    /// Takes one step; an error stops the run.
+    fn on_step(&mut self, step: &Step) -> Result<()>;
+    /// Takes the run's end.
+    fn on_finish(&mut self, end: &Finish) -> Result<()>;
+}
+
+/// `timeseries.csv` (or `coupling.csv`): a CSV file of rows, appended to on resume.
+struct CsvFile {
+    path: PathBuf,
+    w: csv::Writer<BufWriter<File>>,
+    /// Flushed twice a second, so that a run can be watched (`timeseries.csv` only).
+    watched: bool,
+    last_flush: Instant,
+}
+
+impl CsvFile {
+    fn open(path: PathBuf, header: &[&str], resume_at: Option<u64>, watched: bool) -> Result<Self> {
+        let w = open_csv(&path, header, resume_at)?;
+        Ok(Self { path, w, watched, last_flush: Instant::now() })
+    }
+    fn write(&mut self, row: &[f64]) -> Result<()> {
+        self.w.write_record(row.iter().map(|x| if x.is_nan() { String::new() } else { crate::num::fmt(*x) }))?;
+        Ok(())
+    }
+    /// Its length on disk and the hash of it (as a checkpoint records them).
+    fn written(&self) -> Result<(u64, Option<String>)> {
+        let len = std::fs::metadata(&self.path).with_context(|| format!("cannot read `{}`", self.path.display()))?.len();
+        Ok((len, prefix_hash(&self.path, len)?))
+    }
+}
+
+/// The observer that writes `timeseries.csv`.
+struct TimeseriesCsv(CsvFile);
+
+impl Observer for TimeseriesCsv {
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        let f = &mut self.0;
+        if let Some(row) = step.row {
+            f.write(row)?;
+        }
+        if f.watched && f.last_flush.elapsed().as_secs_f64() > 0.5 {
+            f.w.flush()?;
+            f.last_flush = Instant::now();
+        }
+        if step.checkpoint {
+            f.w.flush()?;
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self, _: &Finish) -> Result<()> {
+        Ok(self.0.w.flush()?)
+    }
+}
+
+/// The observer that writes `coupling.csv` (implicit schemes).
+struct CouplingCsv(CsvFile);
+
+impl Observer for CouplingCsv {
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        for (k, r) in step.residual_history.iter().enumerate() {
+            self.0.w.write_record([crate::num::fmt(step.t), format!("{}", k + 1), crate::num::fmt(*r)])?;
+        }
+        if step.checkpoint {
+            self.0.w.flush()?;
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self, _: &Finish) -> Result<()> {
+        Ok(self.0.w.flush()?)
+    }
+}
+
+/// The observer that keeps the run's [`Record`] in memory (`timeseries.csv`'s rows
+/// and `coupling.csv`'s).
+struct Recording {
+    timeseries: Record,
+    coupling: Option<Record>,
+}
+
+impl Observer for Recording {
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        if let Some(row) = step.row {
+            self.timeseries.push(row);
+        }
+        if let Some(c) = self.coupling.as_mut() {
+            for (k, r) in step.residual_history.iter().enumerate() {
+                c.push(&[step.t, (k + 1) as f64, *r]);
+            }
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self, _: &Finish) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// The observer that writes `summary.json`.
+struct SummaryFile(PathBuf);
+
+impl Observer for SummaryFile {
+    fn on_step(&mut self, _: &Step) -> Result<()> {
+        Ok(())
+    }
+    fn on_finish(&mut self, end: &Finish) -> Result<()> {
+        write_summary(&self.0, end.summary)
+    }
+}
+
+/// The observer that draws `roll.png`: the whole roll history with the measured one.
+struct RollPlot<'c> {
+    case: &'c Case,
+    out: PathBuf,
+}
+
+impl Observer for RollPlot<'_> {
+    fn on_step(&mut self, _: &Step) -> Result<()> {
+        Ok(())
+    }
+    fn on_finish(&mut self, end: &Finish) -> Result<()> {
+        if end.t.len() > 1 {
+            let case = self.case;
+            let label = case.reference.as_ref().map(|r| r.label.clone().unwrap_or_else(|| format!("measured ({})", r.column)));
+            let refs = end.reference.map(|r| (label.unwrap_or_default(), r));
+            let name = plot::run_label(case);
+            plot::roll(&self.out.join("roll.png"), &case.name, &[(name.as_str(), end.t, end.phi_deg)], refs).context("drawing roll.png")?;
+        }
+        Ok(())
+    }
+}
+
+/// The observer that draws `moment.png`: the liquid's moment of every row. A resumed
+/// run has only its rows since it resumed, so it draws its whole history from
+/// `timeseries.csv` instead.
+struct MomentPlot<'c> {
+    case: &'c Case,
+    out: PathBuf,
+    /// The rows' (t, Q_fluid), or None to read `timeseries.csv` at the end (resumed).
+    rows: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl Observer for MomentPlot<'_> {
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        if let (Some((t, q)), Some(row)) = (self.rows.as_mut(), step.row) {
+            t.push(row[0]);
+            q.push(row[5]);
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self, end: &Finish) -> Result<()> {
+        if end.t.len() > 1 {
+            let (t, q) = match self.rows.take() {
+                Some(rows) => rows,
+                None => {
+                    let mut c = crate::record::read_columns(&self.out.join("timeseries.csv"), &["t_s", "q_fluid_nm"])?;
+                    let q = c.pop().unwrap_or_default();
+                    (c.pop().unwrap_or_default(), q)
+                }
+            };
+            let title = format!("{}: moment of the liquid on the tank ({})", self.case.name, plot::run_label(self.case));
+            moment_plot::moment(&self.out.join("moment.png"), &title, &t, &q).context("drawing moment.png")?;
+        }
+        Ok(())
+    }
+}
+
+/// The observer that shows progress: a bar on a terminal, a line every few seconds
+/// in a log.
+struct Progress {
+    bar: ProgressBar,
+    line_every: Option<f64>,
+    last_line: Instant,
+    wall: Instant,
+    t_first: f64,
+    n_steps: u64,
+    start: f64,
+    end: f64,
+}
+
+impl Progress {
+    fn new(show: bool, case: &Case, t_first: f64, wall: Instant) -> Self {
+        let n_steps = case.n_steps();
+        let terminal = std::io::stderr().is_terminal();
+        let bar = if show && terminal { ProgressBar::new(n_steps) } else { ProgressBar::hidden() };
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {msg} [{elapsed_precise} < {eta_precise}]")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        // Without a terminal (a log), a line every few seconds instead of the bar.
+        let line_every = if show && !terminal { Some(progress_interval()) } else { None };
+        Self { bar, line_every, last_line: Instant::now(), wall, t_first, n_steps, start: case.start_time, end: case.end_time }
+    }
+}
+
+impl Observer for Progress {
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        let (i, n) = (step.index, self.n_steps);
+        if i == 0 || !(i % 50 == 0 || i == n) {
+            return Ok(());
+        }
+        self.bar.set_position(i);
+        let el = self.wall.elapsed().as_secs_f64().max(1e-9);
+        let rate = (step.t - self.t_first) / el;
+        self.bar.set_message(format!("t = {:.3} s, {:.2} s/s", step.t, rate));
+        if let Some(iv) = self.line_every {
+            if self.last_line.elapsed().as_secs_f64() >= iv && i < n {
+                let left = (self.end - step.t) / rate.max(1e-12);
+                eprintln!(
+                    "t = {:.3} s of {} s ({:.0}%), {:.3} s/s, ETA {}",
+                    step.t,
+                    crate::num::fmt(self.end),
+                    100.0 * (step.t - self.start) / (self.end - self.start),
+                    rate,
+                    crate::limits::duration(left)
+                );
+                self.last_line = Instant::now();
+            }
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self, _: &Finish) -> Result<()> {
+        self.bar.finish_and_clear();
+        Ok(())
+    }
+}
+
+/// The run's own figures, kept as it goes (and in its checkpoints): every step's roll
+/// (for the maxima, the RMS difference from the measured roll and the plot) and the
+/// coupling's iteration counts.
+#[derive(Default)]
+struct Tally {
+    maxima: WindowMaxima,
+    sq: f64,
+    nsq: u64,
+    rms_window: (f64, f64),
+    t_hist: Vec<f64>,
+    phi_hist: Vec<f64>,
+    max_iter: usize,
+    iter_sum: u64,
+    nonconverged: u64,
+    wall_before: f64,
+}
+
+impl Tally {
+    fn new() -> Self {
+        Self { rms_window: (f64::NAN, f64::NAN), max_iter: 1, ..Default::default() }
+    }
+
+    /// Takes one step's roll.
+    fn take(&mut self, t: f64, phi_deg: f64, reference: Option<&RollHistory>) {
+        self.maxima.push(t, phi_deg);
+        if let Some(r) = reference {
+            if t <= 30.0 + 1e-9 {
+                if let Some(p) = r.at(t) {
+                    self.sq += (phi_deg - p).powi(2);
+                    self.nsq += 1;
+                    if self.rms_window.0.is_nan() {
+                        self.rms_window.0 = t;
+                    }
+                    self.rms_window.1 = t;
+                }
+            }
+        }
+        self.t_hist.push(t);
+        self.phi_hist.push(phi_deg);
+    }
+
+    /// Replays a checkpoint's samples so maxima and RMS accumulate exactly as in one run.
+    fn restore(&mut self, r: &RecorderState, reference: Option<&RollHistory>) {
+        for (t, p) in r.t_hist.iter().zip(&r.phi_hist) {
+            self.take(f64::from_bits(*t), f64::from_bits(*p), reference);
+        }
+        self.max_iter = r.max_iter;
+        self.iter_sum = r.iter_sum;
+        self.nonconverged = r.nonconverged;
+        self.wall_before = r.wall_time_s;
+    }
+
+    /// Counts one step's iterations; warns at the first that did not converge.
+    fn count(&mut self, rep: &slosh_coupler::StepReport, dt: f64) {
+        self.max_iter = self.max_iter.max(rep.iterations);
+        self.iter_sum += rep.iterations as u64;
+        if !rep.converged {
+            if self.nonconverged == 0 {
+                eprintln!(
+                    "warning: the implicit coupling did not converge at t = {} s ({} iterations, residual {:.3e}); \
+                     going on (on_nonconvergence = warn)",
+                    rep.time - dt,
+                    rep.iterations,
+                    rep.residual
+                );
+            }
+            self.nonconverged += 1;
+        }
+    }
+}
+
+/// A row of `timeseries.csv` from the structure's probes `v` and the step's figures
+/// (a missing moment is 0: no liquid).
+fn row(t: f64, v: [f64; 6], iters: usize, res: f64, work: f64, converged: bool) -> [f64; COLUMNS.len()] {
+    let q = if v[4].is_nan() { 0.0 } else { v[4] };
+    [t, v[0], v[1], v[2], v[3], q, iters as f64, res, v[5], work, if converged { 1.0 } else { 0.0 }]
+}
+
+/// How a run ended.
+#[derive(Default)]
+struct Ending {
+    failure: Option<anyhow::Error>,
+    stopped_early: bool,
+    interrupted: bool,
+    checkpoint_note: Option<String>,
+}
+
+/// The checkpoints of a run: when they are due and how they are written (the master's
+/// and components' state with the tally and the output files' lengths and hashes).
+struct Checkpoints<'a> {
+    case: &'a Case,
+    opts: &'a RunOptions,
+    out: &'a Path,
+    run_id: &'a str,
+    /// Every this many steps (u64::MAX: none but at `--until` or a signal).
+    every_steps: u64,
+    /// The case file's text when the run started (a changed case cannot be resumed).
+    case_text: String,
+}
+
+impl<'a> Checkpoints<'a> {
+    /// Finds out before the run starts that every component can be checkpointed, when
+    /// checkpoints (or `--until`) are asked for.
+    fn new(case: &'a Case, opts: &'a RunOptions, out: &'a Path, run_id: &'a str, sim: &mut CoSimulation) -> Result<Self> {
+        let every_steps = match opts.checkpoint_every.or(opts.until.map(|_| f64::INFINITY)) {
+            Some(s) => {
+                let (case_file, _) = case.source.as_ref().context("checkpoints need the case file's path")?;
+                let why = if opts.checkpoint_every.is_some() { "checkpoints were asked for" } else { "--until stops with a checkpoint to resume from, asked for" };
+                sim.checkpoint().with_context(|| format!("{why} `{}`", case_file.display()))?;
+                if s.is_finite() {
+                    ((s / case.coupling.dt).round() as u64).max(1)
+                } else {
+                    u64::MAX
+                }
+            }
+            None => u64::MAX,
+        };
+        // Read always: an interrupted run checkpoints if its components can.
+        let case_text = match &case.source {
+            Some((p, _)) => std::fs::read_to_string(p).unwrap_or_default(),
+            _ => String::new(),
+        };
+        Ok(Self { case, opts, out, run_id, every_steps, case_text })
+    }
+
+    fn write(&self, sim: &mut CoSimulation, tally: &Tally, timeseries: &CsvFile, coupling: Option<&CsvFile>, wall: Instant) -> Result<()> {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        let (ts_bytes, ts_hash) = timeseries.written()?;
+        let (cp_bytes, cp_hash) = match coupling {
+            Some(c) => c.written()?,
+            None => (0, None),
+        };
+        let rec = RecorderState {
+            t_hist: bits(&tally.t_hist),
+            phi_hist: bits(&tally.phi_hist),
+            max_iter: tally.max_iter,
+            iter_sum: tally.iter_sum,
+            nonconverged: tally.nonconverged,
+            timeseries_bytes: ts_bytes,
+            coupling_bytes: cp_bytes,
+            wall_time_s: tally.wall_before + wall.elapsed().as_secs_f64(),
+            timeseries_hash: ts_hash,
+            coupling_hash: cp_hash,
+        };
+        write_checkpoint(self.out, sim, self.case, self.opts, &self.case_text, &rec, self.run_id)
+    }
+}
+
+/// The observers of a run: the files it writes, its record when asked for, the
+/// caller's own.
+struct Observers<'a> {
+    timeseries: TimeseriesCsv,
+    coupling: Option<CouplingCsv>,
+    others: Vec<Box<dyn Observer + 'a>>,
+    /// The record and the caller's observers.
+    borrowed: Vec<&'a mut dyn Observer>,
+}
+
+impl Observers<'_> {
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        self.timeseries.on_step(step)?;
+        if let Some(c) = self.coupling.as_mut() {
+            c.on_step(step)?;
+        }
+        for o in &mut self.others {
+            o.on_step(step)?;
+        }
+        for o in self.borrowed.iter_mut() {
+            o.on_step(step)?;
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self, end: &Finish) -> Result<()> {
+        self.timeseries.on_finish(end)?;
+        if let Some(c) = self.coupling.as_mut() {
+            c.on_finish(end)?;
+        }
+        for o in &mut self.others {
+            o.on_finish(end)?;
+        }
+        for o in self.borrowed.iter_mut() {
+            o.on_finish(end)?;
+        }
+        Ok(())
+    }
+}
+
+/// The checks and the output folder of a run, before anything is built.
+fn prepare(case: &Case, out: &Path, opts: &RunOptions, resuming: bool) -> Result<()> {
     if !resuming {
         check_until(opts.until, case.start_time)?;
     }
@@ -415,258 +894,100 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
     if !resuming {
         claim_folder(out, opts.overwrite)?;
     }
-    let wall = Instant::now();
-    let run_id = restart.as_ref().map(|r| r.2.clone()).unwrap_or_else(|| new_run_id(case));
-    let (restart, resume_rec) = match restart {
-        Some((cp, rec, _)) => (Some(cp), Some(rec)),
-        None => (None, None),
-    };
-    // A failure from here on (building the components, reading the tables and the
-    // reference, initialising) leaves a summary.json saying so.
+    Ok(())
+}
+
+/// Builds and initialises the co-simulation and reads the measured roll; a failure
+/// leaves a summary.json saying so.
+fn start(case: &Case, out: &Path, run_id: &str, wall: Instant) -> Result<(CoSimulation, Option<RollHistory>)> {
     let started = (|| -> Result<(CoSimulation, Option<RollHistory>)> {
         let mut sim = build::cosimulation_in(case, Some(out))?;
         sim.initialize()?;
         let reference = case.reference.as_ref().map(|r| RollHistory::load(case, r)).transpose()?;
         Ok((sim, reference))
     })();
-    let (mut sim, reference) = match started {
-        Ok(x) => x,
-        Err(e) => {
-            let summary = serde_json::json!({
-                "case": case.name,
-                "description": case.description,
-                "run_id": run_id,
-                "status": "failed",
-                "end_time_s": case.start_time,
-                "steps": 0,
-                "error": format!("{e:#}"),
-                "wall_time_s": wall.elapsed().as_secs_f64(),
-            });
-            write_summary(out, &summary)?;
-            return Err(e.context(format!("the run failed before its first step (summary in `{}`)", out.display())));
-        }
-    };
-    let implicit = matches!(sim.scheme(), Scheme::Implicit(_));
+    started.or_else(|e| {
+        let summary = serde_json::json!({
+            "case": case.name,
+            "description": case.description,
+            "run_id": run_id,
+            "status": "failed",
+            "end_time_s": case.start_time,
+            "steps": 0,
+            "error": format!("{e:#}"),
+            "wall_time_s": wall.elapsed().as_secs_f64(),
+        });
+        write_summary(out, &summary)?;
+        Err(e.context(format!("the run failed before its first step (summary in `{}`)", out.display())))
+    })
+}
+
+/// Steps the co-simulation from `first_step` to the case's end (or a stop), feeding
+/// every step to the observers and writing the checkpoints due.
+fn step_loop(
+    case: &Case,
+    opts: &RunOptions,
+    sim: &mut CoSimulation,
+    probes: &Probes,
+    reference: Option<&RollHistory>,
+    tally: &mut Tally,
+    observers: &mut Observers,
+    checkpoints: &Checkpoints,
+    first_step: u64,
+    wall: Instant,
+) -> Result<Ending> {
     let n_steps = case.n_steps();
-
-    // Checkpoints: every component must serialise; find out before the run starts.
-    let every_steps = match opts.checkpoint_every.or(opts.until.map(|_| f64::INFINITY)) {
-        Some(s) => {
-            let (case_file, _) = case.source.as_ref().context("checkpoints need the case file's path")?;
-            let why = if opts.checkpoint_every.is_some() { "checkpoints were asked for" } else { "--until stops with a checkpoint to resume from, asked for" };
-            sim.checkpoint().with_context(|| format!("{why} `{}`", case_file.display()))?;
-            if s.is_finite() {
-                ((s / case.coupling.dt).round() as u64).max(1)
-            } else {
-                u64::MAX
-            }
-        }
-        None => u64::MAX,
-    };
-    // Read always: an interrupted run checkpoints if its components can.
-    let case_text = match &case.source {
-        Some((p, _)) => std::fs::read_to_string(p).unwrap_or_default(),
-        _ => String::new(),
-    };
-
-    if let Some(cp) = &restart {
-        sim.restore_checkpoint(cp).context("restoring the checkpoint")?;
-        check_until(opts.until, sim.time())?;
-    }
-    let first_step = sim.step_index() + 1;
-
-    let ts_path = out.join("timeseries.csv");
-    let mut csv = open_csv(&ts_path, &COLUMNS, resume_rec.as_ref().map(|r| r.timeseries_bytes))?;
-    let coupling_path = out.join("coupling.csv");
-    let mut coupling_csv = if implicit {
-        Some(open_csv(&coupling_path, &COUPLING_COLUMNS, resume_rec.as_ref().map(|r| r.coupling_bytes))?)
-    } else {
-        None
-    };
-    let probes = Probes::new(sim.system());
-
-    let terminal = std::io::stderr().is_terminal();
-    let bar = if opts.progress && terminal { ProgressBar::new(n_steps) } else { ProgressBar::hidden() };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {msg} [{elapsed_precise} < {eta_precise}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    // Without a terminal (a log), a line every few seconds instead of the bar.
-    let line_every = if opts.progress && !terminal { Some(progress_interval()) } else { None };
-    let mut last_line = Instant::now();
-    let t_first = sim.time();
-
-    let mut maxima = WindowMaxima::default();
-    let (mut sq, mut nsq) = (0.0, 0u64);
-    let mut rms_window = (f64::NAN, f64::NAN);
-    // Grown as the run goes (a preallocation of every step aborted on huge counts).
-    let mut t_hist = Vec::new();
-    let mut phi_hist = Vec::new();
-    let mut last_flush = Instant::now();
-    let mut max_iter = 1usize;
-    let mut iter_sum = 0u64;
-    let mut nonconverged = 0u64;
-    let mut wall_before = 0.0;
-
-    let mut take = |t: f64, phi_deg: f64, t_hist: &mut Vec<f64>, phi_hist: &mut Vec<f64>| {
-        maxima.push(t, phi_deg);
-        if let Some(r) = &reference {
-            if t <= 30.0 + 1e-9 {
-                if let Some(p) = r.at(t) {
-                    sq += (phi_deg - p).powi(2);
-                    nsq += 1;
-                    if rms_window.0.is_nan() {
-                        rms_window.0 = t;
-                    }
-                    rms_window.1 = t;
-                }
-            }
-        }
-        t_hist.push(t);
-        phi_hist.push(phi_deg);
-    };
-    let write_row = |t: f64, v: [f64; 6], iters: usize, res: f64, work: f64, converged: bool, csv: &mut csv::Writer<BufWriter<File>>| -> Result<()> {
-        let q = if v[4].is_nan() { 0.0 } else { v[4] };
-        let row = [t, v[0], v[1], v[2], v[3], q, iters as f64, res, v[5], work, if converged { 1.0 } else { 0.0 }];
-        csv.write_record(row.iter().map(|x| if x.is_nan() { String::new() } else { crate::num::fmt(*x) }))?;
-        Ok(())
-    };
-
-    match &resume_rec {
-        Some(r) => {
-            // Replay the samples so maxima and RMS accumulate exactly as in one run.
-            for (t, p) in r.t_hist.iter().zip(&r.phi_hist) {
-                take(f64::from_bits(*t), f64::from_bits(*p), &mut t_hist, &mut phi_hist);
-            }
-            max_iter = r.max_iter;
-            iter_sum = r.iter_sum;
-            nonconverged = r.nonconverged;
-            wall_before = r.wall_time_s;
-        }
-        None => {
-            let v0 = probes.read(sim.system_mut())?;
-            take(case.start_time, v0[1].to_degrees(), &mut t_hist, &mut phi_hist);
-            let w0 = if sim.interface_work().is_nan() { f64::NAN } else { 0.0 };
-            write_row(case.start_time, v0, 0, 0.0, w0, true, &mut csv)?;
-        }
-    }
-
-    let mut failure: Option<anyhow::Error> = None;
-    let mut stopped_early = false;
-    let mut interrupted = false;
-    let mut checkpoint_note: Option<String> = None;
+    let mut end = Ending::default();
     for step in first_step..=n_steps {
-        match sim.step() {
-            Ok(rep) => {
-                max_iter = max_iter.max(rep.iterations);
-                iter_sum += rep.iterations as u64;
-                if !rep.converged {
-                    if nonconverged == 0 {
-                        eprintln!(
-                            "warning: the implicit coupling did not converge at t = {} s ({} iterations, residual {:.3e}); \
-                             going on (on_nonconvergence = warn)",
-                            rep.time - case.coupling.dt,
-                            rep.iterations,
-                            rep.residual
-                        );
-                    }
-                    nonconverged += 1;
-                }
-                let v = probes.read(sim.system_mut())?;
-                if !v[1].is_finite() {
-                    failure = Some(anyhow::anyhow!("the roll angle became non-finite at t = {} s", rep.time));
-                    break;
-                }
-                take(rep.time, v[1].to_degrees(), &mut t_hist, &mut phi_hist);
-                let signalled = INTERRUPTED.load(Ordering::SeqCst) && step < n_steps;
-                if step % case.output.every as u64 == 0 || step == n_steps {
-                    write_row(rep.time, v, rep.iterations, rep.residual, rep.interface_work, rep.converged, &mut csv)?;
-                }
-                if let Some(cc) = coupling_csv.as_mut() {
-                    for (k, r) in rep.residual_history.iter().enumerate() {
-                        cc.write_record([crate::num::fmt(rep.time), format!("{}", k + 1), crate::num::fmt(*r)])?;
-                    }
-                }
-                if last_flush.elapsed().as_secs_f64() > 0.5 {
-                    csv.flush()?;
-                    last_flush = Instant::now();
-                }
-                let stop = opts.until.is_some_and(|u| rep.time >= u - 1e-9 * case.coupling.dt) && step < n_steps;
-                if (step % every_steps == 0 && step < n_steps) || stop || signalled {
-                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
-                    let ts_bytes = csv_len(&mut csv)?;
-                    let cp_bytes = match coupling_csv.as_mut() {
-                        Some(c) => csv_len(c)?,
-                        None => 0,
-                    };
-                    let rec = RecorderState {
-                        t_hist: bits(&t_hist),
-                        phi_hist: bits(&phi_hist),
-                        max_iter,
-                        iter_sum,
-                        nonconverged,
-                        timeseries_bytes: ts_bytes,
-                        coupling_bytes: cp_bytes,
-                        wall_time_s: wall_before + wall.elapsed().as_secs_f64(),
-                        timeseries_hash: prefix_hash(&ts_path, ts_bytes)?,
-                        coupling_hash: if implicit { prefix_hash(&coupling_path, cp_bytes)? } else { None },
-                    };
-                    let written = write_checkpoint(out, &mut sim, case, opts, &case_text, &rec, &run_id);
-                    match written {
-                        Ok(()) => {}
-                        // An interrupted run checkpoints where it can; it says so when not.
-                        Err(e) if signalled => checkpoint_note = Some(format!("no checkpoint: {e:#}")),
-                        Err(e) => return Err(e),
-                    }
-                }
-                if signalled {
-                    interrupted = true;
-                    break;
-                }
-                if stop {
-                    stopped_early = true;
-                    break;
-                }
-            }
+        let rep = match sim.step() {
+            Ok(rep) => rep,
             Err(e) => {
-                failure = Some(anyhow::Error::new(e).context(format!("run stopped at t = {} s", sim.time())));
+                end.failure = Some(anyhow::Error::new(e).context(format!("run stopped at t = {} s", sim.time())));
                 break;
             }
+        };
+        tally.count(&rep, case.coupling.dt);
+        let v = probes.read(sim.system_mut())?;
+        if !v[1].is_finite() {
+            end.failure = Some(anyhow::anyhow!("the roll angle became non-finite at t = {} s", rep.time));
+            break;
         }
-        if step % 50 == 0 || step == n_steps {
-            bar.set_position(step);
-            let el = wall.elapsed().as_secs_f64().max(1e-9);
-            let rate = (sim.time() - t_first) / el;
-            bar.set_message(format!("t = {:.3} s, {:.2} s/s", sim.time(), rate));
-            if let Some(iv) = line_every {
-                if last_line.elapsed().as_secs_f64() >= iv && step < n_steps {
-                    let left = (case.end_time - sim.time()) / rate.max(1e-12);
-                    eprintln!(
-                        "t = {:.3} s of {} s ({:.0}%), {:.3} s/s, ETA {}",
-                        sim.time(),
-                        crate::num::fmt(case.end_time),
-                        100.0 * (sim.time() - case.start_time) / (case.end_time - case.start_time),
-                        rate,
-                        crate::limits::duration(left)
-                    );
-                    last_line = Instant::now();
-                }
+        tally.take(rep.time, v[1].to_degrees(), reference);
+        let signalled = INTERRUPTED.load(Ordering::SeqCst) && step < n_steps;
+        let stop = opts.until.is_some_and(|u| rep.time >= u - 1e-9 * case.coupling.dt) && step < n_steps;
+        let due = (step % checkpoints.every_steps == 0 && step < n_steps) || stop || signalled;
+        let written = (step % case.output.every as u64 == 0 || step == n_steps).then(|| row(rep.time, v, rep.iterations, rep.residual, rep.interface_work, rep.converged));
+        observers.on_step(&Step { index: step, t: rep.time, row: written.as_ref(), residual_history: &rep.residual_history, checkpoint: due })?;
+        if due {
+            let coupling = observers.coupling.as_ref().map(|c| &c.0);
+            match checkpoints.write(sim, tally, &observers.timeseries.0, coupling, wall) {
+                Ok(()) => {}
+                // An interrupted run checkpoints where it can; it says so when not.
+                Err(e) if signalled => end.checkpoint_note = Some(format!("no checkpoint: {e:#}")),
+                Err(e) => return Err(e),
             }
         }
+        if signalled {
+            end.interrupted = true;
+            break;
+        }
+        if stop {
+            end.stopped_early = true;
+            break;
+        }
     }
-    csv.flush()?;
-    if let Some(c) = coupling_csv.as_mut() {
-        c.flush()?;
-    }
-    bar.finish_and_clear();
+    Ok(end)
+}
 
+/// The run's summary (`summary.json`).
+fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: Option<&RollHistory>, tally: &Tally, end: &Ending, run_id: &str, resumed_at: Option<u64>, wall: Instant) -> serde_json::Value {
     let t_end = sim.time();
-    let steps_done = t_hist.len().saturating_sub(1);
-    let status = if failure.is_some() {
+    let steps_done = tally.t_hist.len().saturating_sub(1);
+    let status = if end.failure.is_some() {
         "failed"
-    } else if interrupted {
+    } else if end.interrupted {
         "interrupted"
-    } else if stopped_early {
+    } else if end.stopped_early {
         "stopped (resume with `slosh run --resume`)"
     } else {
         "completed"
@@ -681,30 +1002,31 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
         "status": status,
         "end_time_s": t_end,
         "coupling": { "scheme": format!("{:?}", case.coupling.scheme), "dt_s": case.coupling.dt,
-                       "mean_iterations": iter_sum as f64 / steps_done.max(1) as f64, "max_iterations": max_iter,
+                       "mean_iterations": tally.iter_sum as f64 / steps_done.max(1) as f64, "max_iterations": tally.max_iter,
                        "predictor": case.coupling.predictor, "substeps": sim.substeps(),
-                       "nonconverged_steps": nonconverged },
+                       "nonconverged_steps": tally.nonconverged },
         "interface_work_j": { "structure_side": num(work_structure), "fluid_side": num(work_interface),
                               "difference": num(work_interface - work_structure) },
         "steps": steps_done,
-        "max_abs_phi_deg": maxima.to_json(t_end),
-        "wall_time_s": wall_before + wall.elapsed().as_secs_f64(),
+        "max_abs_phi_deg": tally.maxima.to_json(t_end),
+        "wall_time_s": tally.wall_before + wall.elapsed().as_secs_f64(),
         "peak_memory_mb": peak_memory_mb().map_or(serde_json::Value::Null, |m| serde_json::json!(m)),
         "fluid": fluid_info(sim.system_mut()),
     });
-    if resuming {
-        summary["resumed_at_step"] = serde_json::json!(first_step - 1);
+    if let Some(s) = resumed_at {
+        summary["resumed_at_step"] = serde_json::json!(s);
     }
-    if let Some(e) = &failure {
+    if let Some(e) = &end.failure {
         summary["error"] = serde_json::json!(format!("{e:#}"));
     }
-    if interrupted {
-        summary["checkpoint"] = match &checkpoint_note {
+    if end.interrupted {
+        summary["checkpoint"] = match &end.checkpoint_note {
             None => serde_json::json!(true),
             Some(n) => serde_json::json!(n),
         };
     }
-    if let (Some(r), Some(cfg)) = (&reference, &case.reference) {
+    if let (Some(r), Some(cfg)) = (reference, &case.reference) {
+        let (sq, nsq, rms_window) = (tally.sq, tally.nsq, tally.rms_window);
         let rms = if nsq > 0 { serde_json::json!((sq / nsq as f64).sqrt()) } else { serde_json::Value::Null };
         let reached_30 = t_end + 1e-9 >= 30.0;
         summary["reference"] = serde_json::json!({
@@ -716,24 +1038,78 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoi
             "max_abs_phi_deg": { "0-20": r.max_abs(20.0), "0-30": r.max_abs(30.0), "all": r.max_abs(t_end) },
         });
     }
-    write_summary(out, &summary)?;
-    if case.output.plot && t_hist.len() > 1 {
-        let label = case.reference.as_ref().map(|r| r.label.clone().unwrap_or_else(|| format!("measured ({})", r.column)));
-        let refs = reference.as_ref().map(|r| (label.unwrap_or_default(), r));
-        let name = plot::run_label(case);
-        plot::roll(&out.join("roll.png"), &case.name, &[(name.as_str(), &t_hist, &phi_hist)], refs).context("drawing roll.png")?;
+    summary
+}
+
+fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<(Checkpoint, RecorderState, String)>, extra: &mut [&mut dyn Observer]) -> Result<RunResult> {
+    let resuming = restart.is_some();
+    prepare(case, out, opts, resuming)?;
+    let wall = Instant::now();
+    let run_id = restart.as_ref().map(|r| r.2.clone()).unwrap_or_else(|| new_run_id(case));
+    let (restart, resume_rec) = match restart {
+        Some((cp, rec, _)) => (Some(cp), Some(rec)),
+        None => (None, None),
+    };
+    // A failure from here on (building the components, reading the tables and the
+    // reference, initialising) leaves a summary.json saying so.
+    let (mut sim, reference) = start(case, out, &run_id, wall)?;
+    let reference = reference.as_ref();
+    let implicit = matches!(sim.scheme(), Scheme::Implicit(_));
+    // Checkpoints: every component must serialise; find out before the run starts.
+    let checkpoints = Checkpoints::new(case, opts, out, &run_id, &mut sim)?;
+    if let Some(cp) = &restart {
+        sim.restore_checkpoint(cp).context("restoring the checkpoint")?;
+        check_until(opts.until, sim.time())?;
     }
-    if case.output.plot && case.fluid.is_some() && t_hist.len() > 1 {
-        // From the written time series, so a resumed run draws its whole history.
-        let c = crate::record::read_columns(&ts_path, &["t_s", "q_fluid_nm"])?;
-        let title = format!("{}: moment of the liquid on the tank ({})", case.name, plot::run_label(case));
-        moment_plot::moment(&out.join("moment.png"), &title, &c[0], &c[1]).context("drawing moment.png")?;
+    let first_step = sim.step_index() + 1;
+
+    let timeseries = CsvFile::open(out.join("timeseries.csv"), &COLUMNS, resume_rec.as_ref().map(|r| r.timeseries_bytes), true)?;
+    let coupling = if implicit {
+        Some(CouplingCsv(CsvFile::open(out.join("coupling.csv"), &COUPLING_COLUMNS, resume_rec.as_ref().map(|r| r.coupling_bytes), false)?))
+    } else {
+        None
+    };
+    let probes = Probes::new(sim.system());
+    let mut others: Vec<Box<dyn Observer>> = vec![Box::new(Progress::new(opts.progress, case, sim.time(), wall)), Box::new(SummaryFile(out.to_path_buf()))];
+    if case.output.plot {
+        others.push(Box::new(RollPlot { case, out: out.to_path_buf() }));
+        if case.fluid.is_some() {
+            let rows = if resuming { None } else { Some((Vec::new(), Vec::new())) };
+            others.push(Box::new(MomentPlot { case, out: out.to_path_buf(), rows }));
+        }
     }
-    if let Some(e) = failure {
-        return Err(e.context(format!("outputs so far are in `{}`", out.display())));
+    let mut recording = opts.record.then(|| Recording { timeseries: Record::new(&COLUMNS), coupling: implicit.then(|| Record::new(&COUPLING_COLUMNS)) });
+    let mut borrowed: Vec<&mut dyn Observer> = Vec::new();
+    if let Some(r) = recording.as_mut() {
+        borrowed.push(r);
     }
+    for o in extra.iter_mut() {
+        borrowed.push(&mut **o);
+    }
+    let mut observers = Observers { timeseries: TimeseriesCsv(timeseries), coupling, others, borrowed };
+
+    let mut tally = Tally::new();
+    match &resume_rec {
+        Some(r) => tally.restore(r, reference),
+        None => {
+            let v0 = probes.read(sim.system_mut())?;
+            tally.take(case.start_time, v0[1].to_degrees(), reference);
+            let w0 = if sim.interface_work().is_nan() { f64::NAN } else { 0.0 };
+            let r0 = row(case.start_time, v0, 0, 0.0, w0, true);
+            observers.on_step(&Step { index: 0, t: case.start_time, row: Some(&r0), residual_history: &[], checkpoint: false })?;
+        }
+    }
+    let end = step_loop(case, opts, &mut sim, &probes, reference, &mut tally, &mut observers, &checkpoints, first_step, wall)?;
+    let summary = summary_of(case, &mut sim, &probes, reference, &tally, &end, &run_id, resuming.then_some(first_step - 1), wall);
+    observers.on_finish(&Finish { summary: &summary, t: &tally.t_hist, phi_deg: &tally.phi_hist, reference })?;
+    drop(observers);
+    let failure = end.failure.map(|e| e.context(format!("outputs so far are in `{}`", out.display())));
     let _ = std::io::stdout().flush();
-    Ok(RunResult { summary, out: out.to_path_buf(), interrupted })
+    let (record, coupling) = match recording {
+        Some(r) => (Some(r.timeseries), r.coupling),
+        None => (None, None),
+    };
+    Ok(RunResult { summary, out: out.to_path_buf(), interrupted: end.interrupted, record, coupling, failure })
 }
 
 /// Particle counts of an SPH fluid (null for other fluids).
