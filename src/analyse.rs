@@ -20,6 +20,7 @@ use plotters::prelude::*;
 use slosh_structure::{local_quadratic_fit, EquivalentLinear, MassMotion, RollParams};
 
 use crate::case::{Case, StructureConfig};
+use crate::record::Record;
 use crate::reference::RollHistory;
 
 /// Half-width of the derivative window on the measured record [s].
@@ -158,17 +159,32 @@ pub fn inferred_from_reference(case: &Case) -> Result<Option<MomentSeries>> {
 
 /// A run's `timeseries.csv` in `dir`.
 pub fn run_series(dir: &Path) -> Result<MomentSeries> {
+    run_series_of(dir, None)
+}
+
+/// A run's moment series from its `record` in memory, or, without one, from the
+/// `timeseries.csv` in `dir` (which names the run either way).
+pub fn run_series_of(dir: &Path, record: Option<&Record>) -> Result<MomentSeries> {
     let file = dir.join("timeseries.csv");
-    if !file.is_file() {
-        bail!("run `{}` has no timeseries.csv", dir.display());
-    }
-    let mut c = crate::record::read_columns(&file, &["t_s", "phi_rad", "phi_dot_rad_s", "q_fluid_nm"])?;
+    let names = ["t_s", "phi_rad", "phi_dot_rad_s", "q_fluid_nm"];
+    let mut c = match record {
+        Some(r) => r.columns(&names)?,
+        None => {
+            if !file.is_file() {
+                bail!("run `{}` has no timeseries.csv", dir.display());
+            }
+            crate::record::read_columns(&file, &names)?
+        }
+    };
     let q = c.pop().unwrap_or_default();
     let phi_dot = c.pop().unwrap_or_default();
     let phi = c.pop().unwrap_or_default();
     let t = c.pop().unwrap_or_default();
     if let Some(i) = (0..t.len()).find(|&i| !(t[i].is_finite() && phi[i].is_finite() && phi_dot[i].is_finite() && q[i].is_finite())) {
-        bail!("`{}`, line {}: a value is missing or not a number", file.display(), i + 2);
+        match record {
+            None => bail!("`{}`, line {}: a value is missing or not a number", file.display(), i + 2),
+            Some(_) => bail!("run `{}`, row {}: a value is missing or not a number", dir.display(), i + 1),
+        }
     }
     let label = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
     Ok(MomentSeries { label, t, phi, phi_dot, q })
@@ -227,9 +243,17 @@ pub fn windows(s: &MomentSeries, params: &RollParams, motion: &dyn MassMotion, w
     out
 }
 
-/// Analyses the case's measured roll (if it names one) and the runs in `runs`, writes
-/// `analysis.csv`, `analysis.json` and `analysis.png` into `out`, and returns the rows.
+/// Analyses the case's measured roll (if it names one) and the runs in the folders
+/// `runs` (their `timeseries.csv`), writes `analysis.csv`, `analysis.json` and
+/// `analysis.png` into `out`, and returns the rows.
 pub fn analyse(case: &Case, runs: &[PathBuf], window: f64, out: &Path) -> Result<Vec<WindowFigures>> {
+    let runs: Vec<(PathBuf, Option<&Record>)> = runs.iter().map(|d| (d.clone(), None)).collect();
+    analyse_runs(case, &runs, window, out)
+}
+
+/// As [`analyse`], for runs each named by its folder and given by its [`Record`] in
+/// memory (or, with None, by the folder's `timeseries.csv`).
+pub fn analyse_runs(case: &Case, runs: &[(PathBuf, Option<&Record>)], window: f64, out: &Path) -> Result<Vec<WindowFigures>> {
     if !(window > 0.0 && window.is_finite()) {
         bail!("--window {window} must be a positive number of seconds");
     }
@@ -238,8 +262,8 @@ pub fn analyse(case: &Case, runs: &[PathBuf], window: f64, out: &Path) -> Result
     if let Some(s) = inferred_from_reference(case)? {
         sources.push(s);
     }
-    for r in runs {
-        let mut series = run_series(r)?;
+    for (r, record) in runs {
+        let mut series = run_series_of(r, *record)?;
         // Two runs in folders of the same name keep apart by their paths.
         if sources.iter().any(|s: &MomentSeries| s.label == series.label) {
             series.label = r.display().to_string();

@@ -69,11 +69,16 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         if r.interrupted {
             bail!("condition `{}` was interrupted (its checkpoint is in `{}`): continue with the same command and --resume", c.label, dir.display());
         }
-        let ts = crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
+        // The run's record; a condition taken as it was or resumed has its whole history
+        // only in its timeseries.csv.
+        let ts = match &r.record {
+            Some(rec) => rec.columns(&["t_s", "phi_rad"])?,
+            None => crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?,
+        };
         // A liquid run with a measured roll: its moment and energy budget against the
         // moment the record implies (`slosh analyse`), in `<label>/analysis/`.
         if case.reference.is_some() && case.fluid.is_some() {
-            crate::analyse::analyse(&case, std::slice::from_ref(&dir), 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
+            crate::analyse::analyse_runs(&case, &[(dir.clone(), r.record.as_ref())], 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
         }
         results.push((c.label.clone(), case, r.summary, ts));
     }

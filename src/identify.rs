@@ -158,8 +158,8 @@ impl Problem<'_> {
             bail!("factor {f} is not positive: a parameter keeps its sign");
         }
         let case = self.case(factors, plot)?;
-        run::run(&case, dir, false)?;
-        let c = crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
+        let r = run::run(&case, dir, false)?;
+        let c = r.record.context("a study's run keeps its record")?.columns(&["t_s", "phi_rad"])?;
         let (t0, t1) = self.window;
         let r: Vec<f64> = c[0]
             .iter()

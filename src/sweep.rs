@@ -174,25 +174,30 @@ pub fn sweep(cases: &[Case], param: &str, values: &[String], out: &Path, progres
     for (k, (case, value)) in cases.iter().zip(values).enumerate() {
         let dir = out.join(&names[k]);
         eprintln!("sweep: {param} = {value} ({} of {})", k + 1, values.len());
-        let point = match run::run(case, &dir, progress) {
-            Ok(r) => point_from_summary(value, &dir, &r.summary, None),
+        let (point, record) = match run::attempt(case, &dir, &run::study_options(case, progress)) {
+            Ok(r) => {
+                // A run that fails after its first step still has its summary and rows so far.
+                let error = r.failure.as_ref().map(|e| format!("{e:#}"));
+                if let Some(msg) = &error {
+                    eprintln!("sweep: {param} = {value} failed: {msg}");
+                }
+                (point_from_summary(value, &dir, &r.summary, error), r.record)
+            }
             Err(e) => {
                 let msg = format!("{e:#}");
                 eprintln!("sweep: {param} = {value} failed: {msg}");
-                // A run that fails still writes its summary and time series so far.
+                // One that fails before (or at) its start may have written its summary.
                 let s = std::fs::read_to_string(dir.join("summary.json"))
                     .ok()
                     .and_then(|t| serde_json::from_str(&t).ok())
                     .unwrap_or(serde_json::Value::Null);
-                point_from_summary(value, &dir, &s, Some(msg))
+                (point_from_summary(value, &dir, &s, Some(msg)), None)
             }
         };
-        let ts = dir.join("timeseries.csv");
-        if ts.is_file() {
-            if let Ok(c) = crate::record::read_columns(&ts, &["t_s", "phi_rad"]) {
-                let deg: Vec<f64> = c[1].iter().map(|p| p.to_degrees()).collect();
-                histories.push((format!("{param} = {value}"), c[0].clone(), deg));
-            }
+        if let Some(rec) = record {
+            let c = rec.columns(&["t_s", "phi_rad"])?;
+            let deg: Vec<f64> = c[1].iter().map(|p| p.to_degrees()).collect();
+            histories.push((format!("{param} = {value}"), c[0].clone(), deg));
         }
         points.push(point);
     }
