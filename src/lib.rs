@@ -4,12 +4,25 @@
 //!
 //! - [`case`]: the case file, typed and validated ([`case::Case::load_with`]).
 //! - [`build`]: the case's components and the co-simulation that couples them.
-//! - [`run`]: the run loop, its checkpoints and resume.
-//! - [`record`]: the time series of a run read back from a run's folder.
+//! - [`run`]: the run loop, its checkpoints and resume. [`run::run_with`] returns the
+//!   summary and, when asked ([`run::RunOptions::record`]), the in-memory
+//!   [`record::Record`] of the time series; the files a run writes (`timeseries.csv`,
+//!   `coupling.csv`, `summary.json`, the plots) are observers of the loop
+//!   ([`run::Observer`]), and a caller can add its own ([`run::run_observed`]).
+//! - [`record`]: the time series of a run, in memory or read back from a run's folder.
 //! - [`sweep`], [`identify`], [`benchmark`], [`stability`], [`analyse`], [`validate`]:
 //!   the studies made of runs; [`reference`], [`plot`], [`moment_plot`], [`vv`]: their
 //!   figures; [`limits`]: what a run will cost; [`bench`]: the solver's speed;
 //!   [`fmu_cmd`]: FMU export.
+//!
+//! ```no_run
+//! let case = slosh::case::Case::load_with(std::path::Path::new("cases/spheric9_water_linear.json"), &[])?;
+//! let r = slosh::run::run(&case, std::path::Path::new("results/water_linear"), false)?;
+//! let record = r.record.expect("run::run keeps the record");
+//! let phi = record.column("phi_rad")?;
+//! println!("{} rows, last roll {} rad", record.len(), phi[phi.len() - 1]);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 #![warn(missing_docs)]
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)] // units in brackets and <placeholders> are help text for clap
 
