@@ -90,12 +90,10 @@ pub fn apply(base: &Case, param: &str, value: &str) -> Result<Case> {
                 return Ok(c);
             }
             let slot = match (&mut c.structure, name) {
-                (StructureConfig::SphericRoll { params, .. }, "I0") => &mut params.i0,
-                (StructureConfig::SphericRoll { params, .. }, "m") => &mut params.m,
-                (StructureConfig::SphericRoll { params, .. }, "S_G") => &mut params.s_g,
-                (StructureConfig::SphericRoll { params, .. }, "K_df") => &mut params.k_df,
-                (StructureConfig::SphericRoll { params, .. }, "B_phi") => &mut params.b_phi,
-                (StructureConfig::SphericRoll { params, .. }, "g") => &mut params.g,
+                // The roll parameters: the one table of them.
+                (StructureConfig::SphericRoll { params, .. }, n) if slosh_structure::RollParams::parameter(n).is_some() => {
+                    (slosh_structure::RollParams::parameter(n).expect("just found").field)(params)
+                }
                 (StructureConfig::LinearRoll { params, .. }, "inertia") => &mut params.inertia,
                 (StructureConfig::LinearRoll { params, .. }, "damping") => &mut params.damping,
                 (StructureConfig::LinearRoll { params, .. }, "stiffness") => &mut params.stiffness,

@@ -117,7 +117,7 @@ fn real(name: &'static str, vr: u32, causality: &'static str, unit: &'static str
 /// Every variable of the roll FMU, in `ModelVariables` order.
 pub fn variables() -> Vec<FmuVariable> {
     let p = RollParams::default();
-    vec![
+    let mut v = vec![
         real("Q_fluid", 0, "input", "N.m", Some(0.0), "moment of the liquid on the tank about O"),
         real("phi", 1, "output", "rad", None, "roll angle, counter-clockwise positive"),
         real("phi_dot", 2, "output", "rad/s", None, "roll rate"),
@@ -126,12 +126,10 @@ pub fn variables() -> Vec<FmuVariable> {
         real("xi_dot", 5, "output", "m/s", None, "moving mass velocity"),
         real("work_fluid", 6, "local", "J", None, "work of Q_fluid on the roll since the start"),
         real("inertia", 7, "local", "kg.m2", None, "the structure's own inertia about O now"),
-        real("I0", 8, "parameter", "kg.m2", Some(p.i0), "moment of inertia of the rigid system about O, empty tank included"),
-        real("m", 9, "parameter", "kg", Some(p.m), "the moving mass"),
-        real("S_G", 10, "parameter", "kg.m", Some(p.s_g), "static moment of the rigid system about O (negative: centre of gravity below O)"),
-        real("K_df", 11, "parameter", "N.m", Some(p.k_df), "dry (Coulomb) friction moment"),
-        real("B_phi", 12, "parameter", "N.m.s/rad", Some(p.b_phi), "linear roll damping"),
-        real("g", 13, "parameter", "m/s2", Some(p.g), "gravity"),
+    ];
+    // The model parameters, from the one table of them.
+    v.extend(RollParams::TABLE.iter().zip(VR_FIRST_MODEL_PARAM..).map(|(d, vr)| real(d.name, vr, "parameter", d.unit, Some(d.get(&p)), d.description)));
+    v.extend([
         real("max_substep", VR_MAX_SUBSTEP, "parameter", "s", Some(5e-4), "largest RK4 sub-step inside a communication step"),
         real("phi_start", VR_PHI_START, "parameter", "rad", Some(0.0), "initial roll angle"),
         real("phi_dot_start", VR_PHI_DOT_START, "parameter", "rad/s", Some(0.0), "initial roll rate"),
@@ -154,7 +152,8 @@ pub fn variables() -> Vec<FmuVariable> {
             kind: Kind::Text { start: TABLE_RESOURCE },
             description: "table law: CSV file (t_s, xi_m, dxi_dt_m_s, d2xi_dt2_m_s2), relative to the FMU's resources or absolute",
         },
-    ]
+    ]);
+    v
 }
 
 /// `(name, [kg, m, s, rad], factor)` of every unit the variables use.

@@ -38,7 +38,7 @@ pub use mass_motion::{read_csv_columns, MassMotion, MassState, Sinusoid, Still, 
 pub use model::RollModel;
 pub use prescribed::{PrescribedMotion, PrescribedRoll};
 pub use rk4::rk4_step;
-pub use spheric_roll::{FrictionMode, RollParams, RollState, SphericRoll};
+pub use spheric_roll::{FrictionMode, RollParameter, RollParams, RollState, SphericRoll};
 
 /// The external moment over one step, varying linearly in time:
 /// `Q(t0 + tau) = value + slope * tau` for `0 <= tau <= dt`.

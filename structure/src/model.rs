@@ -1,6 +1,6 @@
 //! The structural slot: what every roll model offers the coupler.
 
-use crate::{LinearInput, LinearRoll, RollState, SphericRoll, StructureError};
+use crate::{LinearInput, LinearRoll, RollParams, RollState, SphericRoll, StructureError};
 
 /// A one-degree-of-freedom roll model that can fill the structure's slot.
 ///
@@ -51,25 +51,13 @@ impl RollModel for SphericRoll {
     }
     fn parameters(&self) -> Vec<(&'static str, &'static str, f64)> {
         let p = self.params();
-        vec![
-            ("I0", "kg.m2", p.i0),
-            ("m", "kg", p.m),
-            ("S_G", "kg.m", p.s_g),
-            ("K_df", "N.m", p.k_df),
-            ("B_phi", "N.m.s/rad", p.b_phi),
-            ("g", "m/s2", p.g),
-        ]
+        RollParams::TABLE.iter().map(|d| (d.name, d.unit, d.get(p))).collect()
     }
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), StructureError> {
         let mut p = *self.params();
-        match name {
-            "I0" => p.i0 = value,
-            "m" => p.m = value,
-            "S_G" => p.s_g = value,
-            "K_df" => p.k_df = value,
-            "B_phi" => p.b_phi = value,
-            "g" => p.g = value,
-            _ => return Err(unknown(name, value)),
+        match RollParams::parameter(name) {
+            Some(d) => *(d.field)(&mut p) = value,
+            None => return Err(unknown(name, value)),
         }
         self.set_params(p)
     }

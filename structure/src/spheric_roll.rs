@@ -50,16 +50,57 @@ impl Default for RollParams {
     }
 }
 
+/// One parameter of [`RollParams`]: the one table of the roll parameters' names (in
+/// case files, `--set` keys, the structure's variables and the roll FMU), units,
+/// descriptions and fields ([`RollParams::TABLE`]).
+#[derive(Clone, Copy, Debug)]
+pub struct RollParameter {
+    /// Its name (`I0`, `S_G`, ...).
+    pub name: &'static str,
+    /// Its unit, as FMI writes units (`kg.m2`).
+    pub unit: &'static str,
+    /// What it is.
+    pub description: &'static str,
+    /// Its field in [`RollParams`].
+    pub field: fn(&mut RollParams) -> &mut f64,
+    /// Whether a (finite) value is physical.
+    pub valid: fn(f64) -> bool,
+    /// What [`RollParams::validate`] says of a value that is not.
+    pub rule: &'static str,
+}
+
+impl RollParameter {
+    /// Its value in `p`.
+    pub fn get(&self, p: &RollParams) -> f64 {
+        let mut q = *p;
+        *(self.field)(&mut q)
+    }
+}
+
 impl RollParams {
+    /// The parameters, in order (the order of the structure's variable list and of the
+    /// roll FMU's value references from `VR_FIRST_MODEL_PARAM`).
+    pub const TABLE: [RollParameter; 6] = [
+        RollParameter { name: "I0", unit: "kg.m2", description: "moment of inertia of the rigid system about O, empty tank included", field: |p| &mut p.i0, valid: |x| x > 0.0, rule: "the moment of inertia must be positive" },
+        RollParameter { name: "m", unit: "kg", description: "the moving mass", field: |p| &mut p.m, valid: |x| x >= 0.0, rule: "the moving mass must not be negative" },
+        RollParameter { name: "S_G", unit: "kg.m", description: "static moment of the rigid system about O (negative: centre of gravity below O)", field: |p| &mut p.s_g, valid: |_| true, rule: "" },
+        RollParameter { name: "K_df", unit: "N.m", description: "dry (Coulomb) friction moment", field: |p| &mut p.k_df, valid: |x| x >= 0.0, rule: "the dry friction moment must not be negative" },
+        RollParameter { name: "B_phi", unit: "N.m.s/rad", description: "linear roll damping", field: |p| &mut p.b_phi, valid: |x| x >= 0.0, rule: "the linear damping must not be negative" },
+        RollParameter { name: "g", unit: "m/s2", description: "gravity", field: |p| &mut p.g, valid: |x| x > 0.0, rule: "gravity must be positive" },
+    ];
+
+    /// The parameter called `name`, if there is one.
+    pub fn parameter(name: &str) -> Option<&'static RollParameter> {
+        Self::TABLE.iter().find(|d| d.name == name)
+    }
+
     /// Checks that every value is finite and physical (positive inertia and gravity,
     /// non-negative mass, friction and damping).
     pub fn validate(&self) -> Result<(), StructureError> {
-        check_param("I0", self.i0, self.i0 > 0.0, "the moment of inertia must be positive")?;
-        check_param("m", self.m, self.m >= 0.0, "the moving mass must not be negative")?;
-        check_param("S_G", self.s_g, true, "")?;
-        check_param("K_df", self.k_df, self.k_df >= 0.0, "the dry friction moment must not be negative")?;
-        check_param("B_phi", self.b_phi, self.b_phi >= 0.0, "the linear damping must not be negative")?;
-        check_param("g", self.g, self.g > 0.0, "gravity must be positive")?;
+        for d in &Self::TABLE {
+            let x = d.get(self);
+            check_param(d.name, x, (d.valid)(x), d.rule)?;
+        }
         Ok(())
     }
 

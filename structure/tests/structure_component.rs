@@ -107,3 +107,29 @@ fn connections_are_checked_by_name_and_causality() {
     sys.connect("fluid.Q_fluid", "structure.Q_fluid").unwrap();
     assert!(sys.connect("fluid.Q_fluid", "structure.Q_fluid").is_err());
 }
+
+/// The one table of the roll parameters names the case file's keys (serde's), in order,
+/// reads and writes each field, and is what the component lists and sets.
+#[test]
+fn the_roll_parameter_table_is_the_case_files_and_the_components() {
+    let p = RollParams { i0: 1.0, m: 2.0, s_g: -3.0, k_df: 4.0, b_phi: 5.0, g: 6.0 };
+    let json = serde_json::to_value(p).unwrap();
+    let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut names: Vec<&str> = RollParams::TABLE.iter().map(|d| d.name).collect();
+    names.sort_unstable();
+    let mut sorted = keys.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, names);
+    for (k, d) in RollParams::TABLE.iter().enumerate() {
+        assert_eq!(d.get(&p), json[d.name].as_f64().unwrap(), "{}", d.name);
+        assert_eq!(d.get(&p), (k + 1) as f64 * if d.name == "S_G" { -1.0 } else { 1.0 }, "{} out of order", d.name);
+        let mut q = p;
+        *(d.field)(&mut q) = 10.0;
+        assert_eq!(d.get(&q), 10.0);
+        assert_eq!(RollParams::parameter(d.name).map(|x| x.name), Some(d.name));
+    }
+    assert!(RollParams::parameter("K_dff").is_none());
+    let c = roll_component();
+    let listed: Vec<&str> = slosh_structure::RollModel::parameters(c.model()).iter().map(|(n, _, _)| *n).collect();
+    assert_eq!(listed, RollParams::TABLE.iter().map(|d| d.name).collect::<Vec<_>>());
+}

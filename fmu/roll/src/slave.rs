@@ -84,13 +84,10 @@ impl Settings {
     /// The real setting with value reference `vr`, if it is one.
     pub fn real_mut(&mut self, vr: u32) -> Option<&mut f64> {
         let p = &mut self.params;
+        // The model parameters: the one table of them, from VR_FIRST_MODEL_PARAM on.
+        let param = vr.checked_sub(roll::VR_FIRST_MODEL_PARAM).and_then(|k| RollParams::TABLE.get(k as usize));
         Some(match vr {
-            8 => &mut p.i0,
-            9 => &mut p.m,
-            10 => &mut p.s_g,
-            11 => &mut p.k_df,
-            12 => &mut p.b_phi,
-            13 => &mut p.g,
+            _ if param.is_some() => (param.expect("just found").field)(p),
             roll::VR_MAX_SUBSTEP => &mut self.max_substep,
             roll::VR_PHI_START => &mut self.phi_start,
             roll::VR_PHI_DOT_START => &mut self.phi_dot_start,
