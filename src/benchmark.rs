@@ -58,10 +58,10 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         let status = previous.as_ref().and_then(|s| s["status"].as_str().map(str::to_string)).unwrap_or_default();
         let r = if status == "completed" && previous.as_ref().is_some_and(|s| s["case"] == case.name) {
             eprintln!("benchmark: {} already completed in `{}`", c.label, dir.display());
-            run::RunResult { summary: previous.expect("read above"), out: dir.clone(), interrupted: false }
+            run::RunResult { summary: previous.expect("read above"), out: dir.clone(), interrupted: false, record: None, coupling: None, failure: None }
         } else if resume && dir.join("checkpoint").join("master.json").is_file() {
             eprintln!("benchmark: resuming {} from its checkpoint in `{}`", c.label, dir.display());
-            run::resume(&dir, progress, None, false, &[]).with_context(|| format!("condition `{}`", c.label))?
+            run::resume(&dir, progress, None, false, false, &[]).with_context(|| format!("condition `{}`", c.label))?
         } else {
             eprintln!("benchmark: running {} ({})", c.label, c.case.display());
             run::run(&case, &dir, progress).with_context(|| format!("condition `{}`", c.label))?
@@ -69,11 +69,16 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         if r.interrupted {
             bail!("condition `{}` was interrupted (its checkpoint is in `{}`): continue with the same command and --resume", c.label, dir.display());
         }
-        let ts = crate::common_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?;
+        // The run's record; a condition taken as it was or resumed has its whole history
+        // only in its timeseries.csv.
+        let ts = match &r.record {
+            Some(rec) => rec.columns(&["t_s", "phi_rad"])?,
+            None => crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?,
+        };
         // A liquid run with a measured roll: its moment and energy budget against the
         // moment the record implies (`slosh analyse`), in `<label>/analysis/`.
         if case.reference.is_some() && case.fluid.is_some() {
-            crate::analyse::analyse(&case, std::slice::from_ref(&dir), 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
+            crate::analyse::analyse_runs(&case, &[(dir.clone(), r.record.as_ref())], 4.0, &dir.join("analysis")).with_context(|| format!("condition `{}`: analysis", c.label))?;
         }
         results.push((c.label.clone(), case, r.summary, ts));
     }
@@ -181,4 +186,13 @@ pub fn check_conditions(conditions: &[Condition]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Reads a preset: a JSON object `{"key.path": value, ...}` of case overrides (keys
+/// starting with `_` are comments).
+pub fn preset_overrides(path: &Path) -> Result<Vec<String>> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
+    let obj = v.as_object().ok_or_else(|| anyhow::anyhow!("preset `{}` must be a JSON object", path.display()))?;
+    Ok(obj.iter().filter(|(k, _)| !k.starts_with('_')).map(|(k, v)| format!("{k}={v}")).collect())
 }
