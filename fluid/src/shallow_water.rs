@@ -246,12 +246,22 @@ struct Rates {
 /// The reconstruction and fluxes of one evaluation, kept for the moment.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
+    /// Velocity, level and depth with a ghost cell at each wall (`n + 2`): the wall's
+    /// ghost mirrors the level and the depth and reverses the velocity.
     u: Vec<f64>,
     eta: Vec<f64>,
+    hg: Vec<f64>,
     /// Depth difference across each cell (slope times dx) \[m\].
     dh: Vec<f64>,
     /// Velocity difference across each cell \[m/s\].
     du: Vec<f64>,
+    /// The reconstructed depths and velocities at each cell's left and right faces.
+    h_left: Vec<f64>,
+    h_right: Vec<f64>,
+    u_left: Vec<f64>,
+    u_right: Vec<f64>,
+    /// The largest wave speed of each face.
+    speed: Vec<f64>,
     /// Mass and momentum flux at faces 0..=n.
     fh: Vec<f64>,
     fm: Vec<f64>,
@@ -277,16 +287,32 @@ pub struct ShallowWater {
     h: Vec<f64>,
     hu: Vec<f64>,
     rates: Vec<Rates>,
+    /// `1 +` the added-mass fraction of each cell (the divisor of the momentum rate).
+    mass_divisor: Vec<f64>,
+    /// Whether `rates` are of the current state.
+    rates_current: bool,
+    /// The roll (as bits) under which the scratch was last evaluated by
+    /// [`Self::refresh`] of the current state; `None` after any other evaluation or a
+    /// change of state.
+    refreshed_at: Option<[u64; 3]>,
+    /// Face positions, 0..=n \[m\].
+    xf: Vec<f64>,
     s: Scratch,
     /// Runge-Kutta stage buffers.
     stage: Vec<f64>,
+    /// Right-hand-side evaluations since the model was made.
+    evaluations: u64,
 }
 
+/// The limited difference of the neighbours' differences `a` (left) and `b` (right).
+/// Written without a branch (both values computed, one selected) so that loops over
+/// cells vectorise.
+#[inline(always)]
 fn limit(a: f64, b: f64) -> f64 {
+    let m = (LIMITER_THETA * a.abs()).min(0.5 * (a + b).abs()).min(LIMITER_THETA * b.abs());
     if a * b <= 0.0 {
         0.0
     } else {
-        let m = (LIMITER_THETA * a.abs()).min(0.5 * (a + b).abs()).min(LIMITER_THETA * b.abs());
         m.copysign(a)
     }
 }
@@ -315,6 +341,29 @@ fn hll(g: f64, hl: f64, ul: f64, hr: f64, ur: f64) -> (f64, f64, f64) {
     } else {
         let d = 1.0 / (sr - sl);
         ((sr * ql - sl * qr + sl * sr * (hr - hl)) * d, (sr * ml - sl * mr + sl * sr * (qr - ql)) * d, speed)
+    }
+}
+
+/// [`hll`] without branches (every case computed, the right one selected: the same
+/// operations, so the same values), for the vectorised loop over the inner faces.
+#[inline(always)]
+fn hll_select(g: f64, hl: f64, ul: f64, hr: f64, ur: f64) -> (f64, f64, f64) {
+    let (dry_l, dry_r) = (hl <= DRY_DEPTH, hr <= DRY_DEPTH);
+    let (cl, cr) = ((g * hl).sqrt(), (g * hr).sqrt());
+    let (wet_sl, wet_sr) = ((ul - cl).min(ur - cr), (ul + cl).max(ur + cr));
+    let sl = if dry_l { ur - 2.0 * cr } else if dry_r { ul - cl } else { wet_sl };
+    let sr = if dry_l { ur + cr } else if dry_r { ul + 2.0 * cl } else { wet_sr };
+    let (ql, qr) = (hl * ul, hr * ur);
+    let (ml, mr) = (ql * ul + 0.5 * g * hl * hl, qr * ur + 0.5 * g * hr * hr);
+    let speed = sl.abs().max(sr.abs());
+    let d = 1.0 / (sr - sl);
+    let (sh, sm) = ((sr * ql - sl * qr + sl * sr * (hr - hl)) * d, (sr * ml - sl * mr + sl * sr * (qr - ql)) * d);
+    let fh = if sl >= 0.0 { ql } else if sr <= 0.0 { qr } else { sh };
+    let fm = if sl >= 0.0 { ml } else if sr <= 0.0 { mr } else { sm };
+    if dry_l && dry_r {
+        (0.0, 0.0, 0.0)
+    } else {
+        (fh, fm, speed)
     }
 }
 
@@ -354,15 +403,24 @@ impl ShallowWater {
             h: vec![params.fill; n],
             hu: vec![0.0; n],
             rates: vec![Rates::default(); n],
+            mass_divisor: vec![1.0; n],
+            rates_current: false,
+            refreshed_at: None,
+            xf: (0..=n).map(|j| -0.5 * params.length + j as f64 * dx).collect(),
             s: Scratch::default(),
             stage: Vec::new(),
+            evaluations: 0,
         };
         let s = &mut sw.s;
-        for v in [&mut s.u, &mut s.eta, &mut s.dh, &mut s.du, &mut s.rhs_h, &mut s.rhs_hu] {
+        for v in [&mut s.dh, &mut s.du, &mut s.h_left, &mut s.h_right, &mut s.u_left, &mut s.u_right, &mut s.rhs_h, &mut s.rhs_hu] {
             *v = vec![0.0; n];
         }
-        s.fh = vec![0.0; n + 1];
-        s.fm = vec![0.0; n + 1];
+        for v in [&mut s.u, &mut s.eta, &mut s.hg] {
+            *v = vec![0.0; n + 2];
+        }
+        for v in [&mut s.fh, &mut s.fm, &mut s.speed] {
+            *v = vec![0.0; n + 1];
+        }
         Ok(sw)
     }
 
@@ -395,6 +453,19 @@ impl ShallowWater {
         PI / self.params.length * (self.alpha * self.params.g * self.params.fill).sqrt()
     }
 
+    /// The right-hand-side evaluations made since the model was made (three per SSP-RK3
+    /// step, one per [`Self::refresh`] that is not of the state and roll of the last one,
+    /// one per [`Self::stable_step`]).
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
+    }
+
+    /// The state changed: the friction rates and the last refresh are no longer of it.
+    fn state_changed(&mut self) {
+        self.rates_current = false;
+        self.refreshed_at = None;
+    }
+
     /// Replaces the state (depths clipped at zero, dry cells at rest).
     pub fn set_state(&mut self, h: &[f64], hu: &[f64]) -> Result<(), String> {
         if h.len() != self.h.len() || hu.len() != self.hu.len() {
@@ -404,6 +475,7 @@ impl ShallowWater {
             self.h[i] = h[i].max(0.0);
             self.hu[i] = if self.h[i] > DRY_DEPTH { hu[i] } else { 0.0 };
         }
+        self.state_changed();
         Ok(())
     }
 
@@ -443,6 +515,7 @@ impl ShallowWater {
             self.h[i] = mean(c, xi - 0.5 * dx, xi + 0.5 * dx);
             self.hu[i] = 0.0;
         }
+        self.state_changed();
     }
 
     fn bottom_coefficients(&self, h: f64) -> (f64, f64) {
@@ -463,9 +536,10 @@ impl ShallowWater {
 
     /// The friction rates of every cell for the current state.
     fn update_rates(&mut self) {
-        if self.params.friction == SwFriction::None {
+        if self.params.friction == SwFriction::None || self.rates_current {
             return;
         }
+        self.rates_current = true;
         let b = self.params.depth;
         for i in 0..self.h.len() {
             let h = self.h[i];
@@ -477,11 +551,18 @@ impl ShallowWater {
                 dwal = dwal.max(2.0 * TURBULENT_CF * u / b);
             }
             self.rates[i] = Rates { damp_bottom: dbot, damp_walls: dwal, mass: mb + self.walls.1, mass_bottom: mb };
+            self.mass_divisor[i] = 1.0 + self.rates[i].mass;
         }
     }
 
     /// Evaluates the rates of `(h, hu)` under the roll `kin` into the scratch.
+    ///
+    /// Loops over cells and faces in arrays without branches (ghost cells at the walls,
+    /// both sides of every choice computed and one selected) so that they vectorise; the
+    /// wall faces are done apart with [`hll`].
     fn evaluate(&mut self, h: &[f64], hu: &[f64], kin: [f64; 3]) {
+        self.evaluations += 1;
+        self.refreshed_at = None;
         let n = h.len();
         let p = self.params;
         let (phi, w, a) = (kin[0], kin[1], kin[2]);
@@ -490,64 +571,83 @@ impl ShallowWater {
         let gflux = self.alpha * p.g * c;
         let (dx, yb) = (self.dx, p.bottom);
         let s = &mut self.s;
-        for i in 0..n {
-            s.u[i] = if h[i] > DRY_DEPTH { hu[i] / h[i] } else { 0.0 };
-            s.eta[i] = h[i] + self.x[i] * t;
-        }
-        for i in 0..n {
-            let (im, ip) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            // Walls: the level and the depth mirrored, the velocity reversed.
-            let de = limit(s.eta[i] - s.eta[im], s.eta[ip] - s.eta[i]);
-            let mut dh = de - dx * t;
-            if h[i] - 0.5 * dh.abs() < 0.0 {
-                dh = limit(h[i] - h[im], h[ip] - h[i]);
+        let (h, hu, x) = (&h[..n], &hu[..n], &self.x[..n]);
+        {
+            let (ug, eg, hg) = (&mut s.u[..n + 2], &mut s.eta[..n + 2], &mut s.hg[..n + 2]);
+            for i in 0..n {
+                ug[i + 1] = if h[i] > DRY_DEPTH { hu[i] / h[i] } else { 0.0 };
+                eg[i + 1] = h[i] + x[i] * t;
+                hg[i + 1] = h[i];
             }
-            s.dh[i] = dh;
-            let um = if i == 0 { -s.u[0] } else { s.u[im] };
-            let up = if i == n - 1 { -s.u[n - 1] } else { s.u[ip] };
-            s.du[i] = limit(s.u[i] - um, up - s.u[i]);
+            // Walls: the level and the depth mirrored, the velocity reversed.
+            (eg[0], eg[n + 1], hg[0], hg[n + 1]) = (eg[1], eg[n], hg[1], hg[n]);
+            (ug[0], ug[n + 1]) = (-ug[1], -ug[n]);
         }
-        let face = |s: &Scratch, i: usize, side: f64| -> (f64, f64) {
-            let hf = (h[i] + side * 0.5 * s.dh[i]).max(0.0);
-            let uf = if hf > DRY_DEPTH { s.u[i] + side * 0.5 * s.du[i] } else { 0.0 };
-            (hf, uf)
-        };
+        {
+            let (ug, eg, hg) = (&s.u[..n + 2], &s.eta[..n + 2], &s.hg[..n + 2]);
+            let (dhs, dus) = (&mut s.dh[..n], &mut s.du[..n]);
+            let (hl, hr, ul, ur) = (&mut s.h_left[..n], &mut s.h_right[..n], &mut s.u_left[..n], &mut s.u_right[..n]);
+            for i in 0..n {
+                let de = limit(eg[i + 1] - eg[i], eg[i + 2] - eg[i + 1]);
+                let level = de - dx * t;
+                let depth = limit(hg[i + 1] - hg[i], hg[i + 2] - hg[i + 1]);
+                // Reconstructing the level would make a face's depth negative: the depth.
+                let dh = if h[i] - 0.5 * level.abs() < 0.0 { depth } else { level };
+                let du = limit(ug[i + 1] - ug[i], ug[i + 2] - ug[i + 1]);
+                dhs[i] = dh;
+                dus[i] = du;
+                let (hm, hp) = ((h[i] - 0.5 * dh).max(0.0), (h[i] + 0.5 * dh).max(0.0));
+                hl[i] = hm;
+                hr[i] = hp;
+                ul[i] = if hm > DRY_DEPTH { ug[i + 1] - 0.5 * du } else { 0.0 };
+                ur[i] = if hp > DRY_DEPTH { ug[i + 1] + 0.5 * du } else { 0.0 };
+            }
+        }
         let gface = |xf: f64, hl: f64, hr: f64, ul: f64, ur: f64| -> f64 {
             let g = gflux + a * xf - w * w * (yb + 0.25 * (hl + hr)) + w * (ul + ur);
             g.max(1e-3 * p.g)
         };
-        let mut max_speed: f64 = 0.0;
-        for j in 0..=n {
-            let xf = -0.5 * p.length + j as f64 * dx;
-            let ((hl, ul), (hr, ur)) = if j == 0 {
-                let (hr, ur) = face(s, 0, -1.0);
-                ((hr, -ur), (hr, ur))
-            } else if j == n {
-                let (hl, ul) = face(s, n - 1, 1.0);
-                ((hl, ul), (hl, -ul))
-            } else {
-                (face(s, j - 1, 1.0), face(s, j, -1.0))
-            };
-            let g = gface(xf, hl, hr, ul, ur);
-            let (fh, fm, sp) = hll(g, hl, ul, hr, ur);
-            max_speed = max_speed.max(sp);
-            s.fh[j] = if j == 0 || j == n { 0.0 } else { fh };
-            s.fm[j] = fm;
-            if j == 0 {
-                s.wall_h[0] = hl;
-            } else if j == n {
-                s.wall_h[1] = hl;
+        {
+            let (hl, hr, ul, ur) = (&s.h_left[..n], &s.h_right[..n], &s.u_left[..n], &s.u_right[..n]);
+            let (xf, fh, fm, speed) = (&self.xf[..n + 1], &mut s.fh[..n + 1], &mut s.fm[..n + 1], &mut s.speed[..n + 1]);
+            // The inner faces: the right side of cell j - 1 against the left of cell j.
+            for j in 1..n {
+                let (h0, u0, h1, u1) = (hr[j - 1], ur[j - 1], hl[j], ul[j]);
+                let (f, m, sp) = hll_select(gface(xf[j], h0, h1, u0, u1), h0, u0, h1, u1);
+                fh[j] = f;
+                fm[j] = m;
+                speed[j] = sp;
             }
+            // The walls: the face state mirrored, no mass flux.
+            let (h0, u0) = (hl[0], ul[0]);
+            let (_, m, sp) = hll(gface(xf[0], h0, h0, -u0, u0), h0, -u0, h0, u0);
+            (fh[0], fm[0], speed[0]) = (0.0, m, sp);
+            let (h1, u1) = (hr[n - 1], ur[n - 1]);
+            let (_, m, sp) = hll(gface(xf[n], h1, h1, u1, -u1), h1, u1, h1, -u1);
+            (fh[n], fm[n], speed[n]) = (0.0, m, sp);
+            s.wall_h = [h0, h1];
+            // The largest speed (exact in any order), four lanes.
+            let mut lanes = [0.0f64; 4];
+            let mut chunks = speed.chunks_exact(4);
+            for q in &mut chunks {
+                for k in 0..4 {
+                    lanes[k] = lanes[k].max(q[k]);
+                }
+            }
+            let rest = chunks.remainder().iter().fold(0.0f64, |m, &v| m.max(v));
+            s.max_speed = lanes.iter().fold(rest, |m, &v| m.max(v));
         }
-        s.max_speed = max_speed;
         let extra = (1.0 - self.alpha) * p.g * sn;
-        for (i, &hi) in h.iter().enumerate() {
-            let (hl, hr) = ((hi - 0.5 * s.dh[i]).max(0.0), (hi + 0.5 * s.dh[i]).max(0.0));
-            let ux = s.du[i] / dx;
-            let src = -gflux * 0.5 * (hl + hr) * t + hi * (a * (yb + 0.5 * hi) + w * w * self.x[i]) - extra * hi - w * hi * hi * ux;
-            s.rhs_h[i] = -(s.fh[i + 1] - s.fh[i]) / dx;
-            let r = -(s.fm[i + 1] - s.fm[i]) / dx + src;
-            s.rhs_hu[i] = r / (1.0 + self.rates[i].mass);
+        let (hl, hr, dus) = (&s.h_left[..n], &s.h_right[..n], &s.du[..n]);
+        let (fh, fm, md) = (&s.fh[..n + 1], &s.fm[..n + 1], &self.mass_divisor[..n]);
+        let (rh, rq) = (&mut s.rhs_h[..n], &mut s.rhs_hu[..n]);
+        for i in 0..n {
+            let hi = h[i];
+            let ux = dus[i] / dx;
+            let src = -gflux * 0.5 * (hl[i] + hr[i]) * t + hi * (a * (yb + 0.5 * hi) + w * w * x[i]) - extra * hi - w * hi * hi * ux;
+            rh[i] = -(fh[i + 1] - fh[i]) / dx;
+            let r = -(fm[i + 1] - fm[i]) / dx + src;
+            rq[i] = r / md[i];
         }
     }
 
@@ -608,6 +708,7 @@ impl ShallowWater {
         self.h = h;
         self.hu = q;
         self.stage = b;
+        self.state_changed();
     }
 
     /// Advances by `dt` under the roll `kin(tau)` (tau from 0 to `dt`) in SSP-RK3 steps at
@@ -642,12 +743,19 @@ impl ShallowWater {
     }
 
     /// Evaluates the scratch at the current state under `kin` (for [`Self::moment`]).
+    /// A refresh of the state and the roll (bit for bit) of the last refresh, with no
+    /// step or other evaluation between, finds the scratch already evaluated.
     pub fn refresh(&mut self, kin: [f64; 3]) {
+        let bits = kin.map(f64::to_bits);
+        if self.refreshed_at == Some(bits) {
+            return;
+        }
         self.update_rates();
         let (h, hu) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
         self.evaluate(&h, &hu, kin);
         self.h = h;
         self.hu = hu;
+        self.refreshed_at = Some(bits);
     }
 
     /// The liquid's moment on the tank about O, full depth \[N m\]: bottom pressure, side
@@ -897,7 +1005,8 @@ impl Liquid for ShallowWaterLiquid {
         );
         let end = kinematics.at(dt);
         let lv = self.model.vertical_angular_momentum();
-        let mut q = self.model.moment(end);
+        // The last step ended at dt, under `end`: its moment is the step's.
+        let mut q = if steps > 0 && last_tau == dt { last_q } else { self.model.moment(end) };
         if self.model.params.vertical_inertia {
             // The step's mean of -dLv/dt, held as the moment at the step's end.
             let dlv = lv - self.state.vertical_momentum;
