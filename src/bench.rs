@@ -1,4 +1,5 @@
-//! `slosh bench`: speed of the SPH solver on the SPHERIC tank with water.
+//! `slosh bench`: speed of the SPH solver on the SPHERIC tank with water, and of the
+//! shallow-water liquid in the coupled water case.
 //!
 //! For each resolution: wall time per step and particle-steps per second on 1 and 2
 //! threads, neighbours per particle (within the kernel support), force evaluations per
@@ -8,6 +9,15 @@
 //! tank as a box with real front and back walls 62 mm apart, the wall particles kept up
 //! to 0.3 m above the bottom (`wall_reach`), and state the solver's own memory per fluid
 //! particle (its arrays by capacity, wall particles and neighbour lists included).
+//!
+//! The shallow-water row ([`shallow_water`]) runs the coupled case
+//! `cases/spheric9_water_sw.json` (the roll driven by the measured mass motion, 200 cells,
+//! 31.5 s in 2 ms coupling steps) in memory: the co-simulation's steps alone, without
+//! the time series, the plots or the files of `slosh run`, on one thread (the liquid,
+//! the structure and the coupling are serial). It states the median wall and CPU time of
+//! the steps over repeated runs, cell-steps (cells times SSP-RK3 steps) per second, and
+//! the SSP-RK3 steps and right-hand-side evaluations per coupling step as the liquid
+//! counts them (its local variables `substeps` and `evaluations`).
 
 use std::time::Instant;
 
@@ -163,4 +173,124 @@ pub fn run(seconds: f64, quick: bool, dimension: Option<usize>) -> Result<Vec<Be
         rows.push(r);
     }
     Ok(rows)
+}
+
+/// The shallow-water row of the table.
+#[derive(Debug, serde::Serialize)]
+pub struct SwBenchRow {
+    /// The case file run.
+    pub case: String,
+    /// Cells of the liquid.
+    pub cells: usize,
+    /// Simulated time of each run \[s\].
+    pub simulated_s: f64,
+    /// Coupling steps of each run.
+    pub coupling_steps: u64,
+    /// Runs timed.
+    pub runs: usize,
+    /// Median wall time of a run's steps \[s\].
+    pub wall_s: f64,
+    /// Median CPU time of a run's steps (this thread's, at the kernel's 10 ms tick) \[s\].
+    pub cpu_s: f64,
+    /// SSP-RK3 steps of the liquid per coupling step (mean).
+    pub rk_steps_per_coupling_step: f64,
+    /// Right-hand-side evaluations of the liquid per coupling step (mean).
+    pub evaluations_per_coupling_step: f64,
+    /// Right-hand-side evaluations of one run, as the liquid counts them.
+    pub evaluations: u64,
+    /// Cell-steps (cells times SSP-RK3 steps) per second of wall time \[millions\].
+    pub mcell_steps_per_s: f64,
+    /// Cell-evaluations per second of wall time \[millions\].
+    pub mcell_evaluations_per_s: f64,
+}
+
+/// This thread's CPU time (user and system) \[s\], from /proc/thread-self/stat (ticks of
+/// 1/100 s); `None` where that cannot be read.
+fn thread_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (u, k): (f64, f64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
+    Some((u + k) / 100.0)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Times the coupled shallow-water case `case_path` (its end time replaced by `end_time`
+/// if given): repeated runs of its steps until `seconds` of wall time have passed, at
+/// least `min_runs`, each built and initialised afresh (untimed).
+pub fn shallow_water(case_path: &std::path::Path, end_time: Option<f64>, seconds: f64, min_runs: usize) -> Result<SwBenchRow> {
+    let overrides: Vec<String> = end_time.map(|t| vec![format!("end_time={t}")]).unwrap_or_default();
+    let case = crate::case::Case::load_with(case_path, &overrides)?;
+    let n_steps = case.n_steps();
+    let (mut walls, mut cpus) = (Vec::new(), Vec::new());
+    let (mut rk_steps, mut evaluations, mut cells) = (0.0, 0.0, 0usize);
+    let t_all = Instant::now();
+    while walls.len() < min_runs.max(1) || t_all.elapsed().as_secs_f64() < seconds {
+        let mut sim = crate::build::cosimulation(&case).context("shallow-water bench set-up")?;
+        sim.initialize()?;
+        let fi = sim.system().index_of("fluid").context("the case has no fluid")?;
+        let fluid = |sim: &mut slosh_coupler::CoSimulation, name: &str| -> Result<f64> {
+            Ok(slosh_coupler::get_by_name(sim.system_mut().component_mut(fi), name).with_context(|| format!("the fluid's `{name}` (a shallow-water case?)"))?)
+        };
+        cells = case_cells(&case).context("the case's fluid is not shallow water")?;
+        let (mut rk, mut ev) = (0.0, 0.0);
+        let (c0, t0) = (thread_cpu_s(), Instant::now());
+        for _ in 0..n_steps {
+            sim.step()?;
+            rk += fluid(&mut sim, "substeps")?;
+            ev += fluid(&mut sim, "evaluations")?;
+        }
+        walls.push(t0.elapsed().as_secs_f64());
+        cpus.push(match (c0, thread_cpu_s()) {
+            (Some(a), Some(b)) => b - a,
+            _ => f64::NAN,
+        });
+        (rk_steps, evaluations) = (rk, ev);
+    }
+    let runs = walls.len();
+    let (wall, cpu) = (median(&mut walls), median(&mut cpus));
+    let steps = n_steps.max(1) as f64;
+    Ok(SwBenchRow {
+        case: case_path.display().to_string(),
+        cells,
+        simulated_s: case.end_time - case.start_time,
+        coupling_steps: n_steps,
+        runs,
+        wall_s: wall,
+        cpu_s: cpu,
+        rk_steps_per_coupling_step: rk_steps / steps,
+        evaluations_per_coupling_step: evaluations / steps,
+        evaluations: evaluations as u64,
+        mcell_steps_per_s: cells as f64 * rk_steps / wall / 1e6,
+        mcell_evaluations_per_s: cells as f64 * evaluations / wall / 1e6,
+    })
+}
+
+/// The shallow-water case's cells, `None` for another liquid.
+fn case_cells(case: &crate::case::Case) -> Option<usize> {
+    match crate::build::liquid_spec(case).ok()?? {
+        slosh_fluid::LiquidSpec::ShallowWater(p) => Some(p.cells),
+        _ => None,
+    }
+}
+
+/// Prints the shallow-water row (markdown).
+pub fn print_shallow_water(r: &SwBenchRow) {
+    println!("| shallow water | cells | simulated s | coupling steps | runs | wall s (median) | CPU s (median) | M cell-steps/s | M cell-evaluations/s | SSP-RK3 steps per coupling step | evals per coupling step |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
+        r.case, r.cells, r.simulated_s, r.coupling_steps, r.runs, r.wall_s, r.cpu_s, r.mcell_steps_per_s, r.mcell_evaluations_per_s, r.rk_steps_per_coupling_step, r.evaluations_per_coupling_step
+    );
 }

@@ -178,11 +178,22 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
-    /// Time the SPH solver (SPHERIC tank with water) on 1 and 2 threads.
+    /// Time the SPH solver (SPHERIC tank with water) on 1 and 2 threads, and the coupled
+    /// shallow-water water case on one.
     Bench {
-        /// Seconds of timing per resolution and thread count.
+        /// Seconds of timing per resolution and thread count (and of repeated
+        /// shallow-water runs, at least three).
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
+        /// Only the shallow-water row.
+        #[arg(long)]
+        shallow_water: bool,
+        /// The shallow-water row's case.
+        #[arg(long, default_value = "cases/spheric9_water_sw.json")]
+        sw_case: PathBuf,
+        /// Run the shallow-water case to this time instead of its end time [s].
+        #[arg(long)]
+        sw_end_time: Option<f64>,
         /// Skip the 40k-particle 2D row and the 11k-particle 3D row.
         #[arg(long)]
         quick: bool,
@@ -403,10 +414,21 @@ fn real_main() -> Result<bool> {
             println!("outputs in {}", out.display());
             Ok(true)
         }
-        Command::Bench { seconds, quick, json, dimension } => {
-            let rows = bench::run(seconds, quick, dimension)?;
+        Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time } => {
+            let rows = if shallow_water { Vec::new() } else { bench::run(seconds, quick, dimension)? };
+            // The shallow-water row is one-dimensional: not with --dimension.
+            let sw = if shallow_water || dimension.is_none() {
+                if !rows.is_empty() {
+                    println!();
+                }
+                let r = bench::shallow_water(&sw_case, sw_end_time, seconds, 3)?;
+                bench::print_shallow_water(&r);
+                Some(r)
+            } else {
+                None
+            };
             if let Some(p) = json {
-                std::fs::write(&p, serde_json::to_string_pretty(&rows)?)?;
+                std::fs::write(&p, serde_json::to_string_pretty(&serde_json::json!({ "sph": rows, "shallow_water": sw }))?)?;
             }
             Ok(true)
         }

@@ -863,6 +863,9 @@ impl ShallowWater {
 pub struct ShallowWaterLiquid {
     model: ShallowWater,
     state: ShallowWaterState,
+    /// The model's right-hand-side evaluations in the last step (a diagnostic, not part
+    /// of the saved state).
+    step_evaluations: u64,
 }
 
 /// The saved state of a [`ShallowWaterLiquid`].
@@ -883,7 +886,7 @@ pub struct ShallowWaterState {
     vertical_momentum: f64,
 }
 
-const SW_VARIABLES: [LiquidVariable; 9] = [
+const SW_VARIABLES: [LiquidVariable; 10] = [
     LiquidVariable::output("eta_right", "m", "free-surface elevation above the fill at the right wall, tank frame"),
     LiquidVariable::output("work_fluid", "J", "work of Q_fluid on the roll, with the model's inputs"),
     LiquidVariable::output("energy", "J", "the liquid's mechanical energy, inertial frame"),
@@ -893,6 +896,7 @@ const SW_VARIABLES: [LiquidVariable; 9] = [
     LiquidVariable::local("min_depth", "m", "the smallest depth"),
     LiquidVariable::local("substeps", "", "SSP-RK3 steps in the last step"),
     LiquidVariable::local("mass", "kg", "the liquid's mass, full depth"),
+    LiquidVariable::local("evaluations", "", "right-hand-side evaluations of the scheme in the last step"),
 ];
 
 impl ShallowWaterLiquid {
@@ -914,7 +918,7 @@ impl ShallowWaterLiquid {
             substeps: 0.0,
             vertical_momentum: 0.0,
         };
-        Ok(Self { model, state })
+        Ok(Self { model, state, step_evaluations: 0 })
     }
 
     /// The numerics and the state.
@@ -969,7 +973,8 @@ impl Liquid for ShallowWaterLiquid {
             5 => self.state.step_mean,
             6 => self.model.depths().iter().copied().fold(f64::INFINITY, f64::min),
             7 => self.state.substeps,
-            _ => self.model.mass(),
+            8 => self.model.mass(),
+            _ => self.step_evaluations as f64,
         }
     }
     fn initialize(&mut self, t0: f64, kinematics: [f64; 3]) -> Result<(), FluidError> {
@@ -981,6 +986,7 @@ impl Liquid for ShallowWaterLiquid {
         if dt <= 0.0 {
             return Ok(());
         }
+        let evaluations0 = self.model.evaluations();
         let (q0, w0) = (self.state.q, kinematics.value[1]);
         let l0 = self.state.angular_momentum;
         let (mut impulse, mut work, mut wimp) = (0.0, 0.0, 0.0);
@@ -1029,6 +1035,7 @@ impl Liquid for ShallowWaterLiquid {
         self.state.kinematics = end;
         self.state.t = t + dt;
         self.state.substeps = steps as f64;
+        self.step_evaluations = self.model.evaluations() - evaluations0;
         self.sync();
         Ok(())
     }

@@ -349,3 +349,35 @@ fn dispersion_correction_swings_the_physical_energy_without_drift() {
     assert!((swing[1].0 - (1.0 - alpha)).abs() < 0.5 * (1.0 - alpha), "{swing:?} vs {}", 1.0 - alpha);
     assert!((swing[1].1 - swing[0].1).abs() < 0.02 && swing[0].1 > 0.95, "{swing:?}");
 }
+
+/// The liquid's `evaluations` variable is the model's own count: three per SSP-RK3 step
+/// (two stages and the end state's evaluation), and one for the step's start unless the
+/// end of the last step was already evaluated under the same roll, bit for bit (held
+/// kinematics), which is then not repeated.
+#[test]
+fn evaluations_are_three_per_rk_step_and_the_start_is_not_evaluated_twice() {
+    let mut liq = sw(100, SwFriction::Laminar, false);
+    let (ev, sub) = (var(&liq, "evaluations"), var(&liq, "substeps"));
+    let roll = |t: f64| [0.05 * (3.3 * t).sin(), 0.05 * 3.3 * (3.3 * t).cos(), -0.05 * 3.3 * 3.3 * (3.3 * t).sin()];
+    liq.initialize(0.0, roll(0.0)).unwrap();
+    let dt = 0.004;
+    let (mut total, mut end, mut repeats) = (liq.model().evaluations(), roll(0.0), 0);
+    for k in 0..200 {
+        let t = k as f64 * dt;
+        let (a, b) = (roll(t), roll(t + dt));
+        // Every fourth step held at the last step's end, bit for bit.
+        let kin = if k % 4 == 3 { RollKinematics::held(end) } else { RollKinematics { value: a, slope: [0, 1, 2].map(|j| (b[j] - a[j]) / dt) } };
+        let repeat = kin.value.map(f64::to_bits) == end.map(f64::to_bits);
+        assert!(repeat || k % 4 != 3);
+        end = kin.at(dt);
+        liq.advance(t, dt, kin).unwrap();
+        let (e, s) = (liq.variable(ev), liq.variable(sub));
+        assert_eq!(e, (liq.model().evaluations() - total) as f64, "step {k}");
+        total = liq.model().evaluations();
+        let start = if repeat { 0.0 } else { 1.0 };
+        assert!(s >= 1.0 && e == 3.0 * s + start, "step {k}: {e} evaluations, {s} steps");
+        repeats += repeat as usize;
+    }
+    // The held steps and the first (the start is the initialisation's roll).
+    assert!(repeats >= 51, "{repeats}");
+}
