@@ -15,9 +15,10 @@
 //! 31.5 s in 2 ms coupling steps) in memory: the co-simulation's steps alone, without
 //! the time series, the plots or the files of `slosh run`, on one thread (the liquid,
 //! the structure and the coupling are serial). It states the median wall and CPU time of
-//! the steps over repeated runs, cell-steps (cells times SSP-RK3 steps) per second, and
-//! the SSP-RK3 steps and right-hand-side evaluations per coupling step as the liquid
-//! counts them (its local variables `substeps` and `evaluations`).
+//! the steps over repeated runs, cell-steps (cells times Runge-Kutta steps) per second, and
+//! the Runge-Kutta steps and right-hand-side evaluations per coupling step as the liquid
+//! counts them (its local variables `substeps` and `evaluations`): once as the case is
+//! (SSP-RK3) and once with `fluid.time_scheme = ssp_rk32`.
 
 use std::time::Instant;
 
@@ -180,6 +181,8 @@ pub fn run(seconds: f64, quick: bool, dimension: Option<usize>) -> Result<Vec<Be
 pub struct SwBenchRow {
     /// The case file run.
     pub case: String,
+    /// The liquid's time integration (`ssp_rk3`, the case's, or `ssp_rk32`).
+    pub time_scheme: String,
     /// Cells of the liquid.
     pub cells: usize,
     /// Simulated time of each run \[s\].
@@ -192,13 +195,13 @@ pub struct SwBenchRow {
     pub wall_s: f64,
     /// Median CPU time of a run's steps (this thread's, at the kernel's 10 ms tick) \[s\].
     pub cpu_s: f64,
-    /// SSP-RK3 steps of the liquid per coupling step (mean).
+    /// Runge-Kutta steps of the liquid per coupling step (mean).
     pub rk_steps_per_coupling_step: f64,
     /// Right-hand-side evaluations of the liquid per coupling step (mean).
     pub evaluations_per_coupling_step: f64,
     /// Right-hand-side evaluations of one run, as the liquid counts them.
     pub evaluations: u64,
-    /// Cell-steps (cells times SSP-RK3 steps) per second of wall time \[millions\].
+    /// Cell-steps (cells times Runge-Kutta steps) per second of wall time \[millions\].
     pub mcell_steps_per_s: f64,
     /// Cell-evaluations per second of wall time \[millions\].
     pub mcell_evaluations_per_s: f64,
@@ -227,11 +230,19 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Times the coupled shallow-water case `case_path` (its end time replaced by `end_time`
-/// if given): repeated runs of its steps until `seconds` of wall time have passed, at
-/// least `min_runs`, each built and initialised afresh (untimed).
-pub fn shallow_water(case_path: &std::path::Path, end_time: Option<f64>, seconds: f64, min_runs: usize) -> Result<SwBenchRow> {
-    let overrides: Vec<String> = end_time.map(|t| vec![format!("end_time={t}")]).unwrap_or_default();
+/// if given, its time integration by `time_scheme`): repeated runs of its steps until
+/// `seconds` of wall time have passed, at least `min_runs`, each built and initialised
+/// afresh (untimed).
+pub fn shallow_water(case_path: &std::path::Path, end_time: Option<f64>, time_scheme: Option<&str>, seconds: f64, min_runs: usize) -> Result<SwBenchRow> {
+    let mut overrides: Vec<String> = end_time.map(|t| vec![format!("end_time={t}")]).unwrap_or_default();
+    if let Some(ts) = time_scheme {
+        overrides.push(format!("fluid.time_scheme={ts}"));
+    }
     let case = crate::case::Case::load_with(case_path, &overrides)?;
+    let scheme = match &case.fluid {
+        Some(f @ crate::case::FluidConfig::ShallowWater { .. }) => f.shallow_water_params()?.time_scheme,
+        _ => anyhow::bail!("`{}`: the shallow-water row needs a shallow-water case", case_path.display()),
+    };
     let n_steps = case.n_steps();
     let (mut walls, mut cpus) = (Vec::new(), Vec::new());
     let (mut rk_steps, mut evaluations, mut cells) = (0.0, 0.0, 0usize);
@@ -263,6 +274,7 @@ pub fn shallow_water(case_path: &std::path::Path, end_time: Option<f64>, seconds
     let steps = n_steps.max(1) as f64;
     Ok(SwBenchRow {
         case: case_path.display().to_string(),
+        time_scheme: serde_json::to_value(scheme)?.as_str().unwrap_or_default().to_string(),
         cells,
         simulated_s: case.end_time - case.start_time,
         coupling_steps: n_steps,
@@ -285,12 +297,25 @@ fn case_cells(case: &crate::case::Case) -> Option<usize> {
     }
 }
 
-/// Prints the shallow-water row (markdown).
-pub fn print_shallow_water(r: &SwBenchRow) {
-    println!("| shallow water | cells | simulated s | coupling steps | runs | wall s (median) | CPU s (median) | M cell-steps/s | M cell-evaluations/s | SSP-RK3 steps per coupling step | evals per coupling step |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    println!(
-        "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
-        r.case, r.cells, r.simulated_s, r.coupling_steps, r.runs, r.wall_s, r.cpu_s, r.mcell_steps_per_s, r.mcell_evaluations_per_s, r.rk_steps_per_coupling_step, r.evaluations_per_coupling_step
-    );
+/// Prints the shallow-water rows (markdown).
+pub fn print_shallow_water(rows: &[SwBenchRow]) {
+    println!("| shallow water | time scheme | cells | simulated s | coupling steps | runs | wall s (median) | CPU s (median) | M cell-steps/s | M cell-evaluations/s | RK steps per coupling step | evals per coupling step |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
+            r.case,
+            r.time_scheme,
+            r.cells,
+            r.simulated_s,
+            r.coupling_steps,
+            r.runs,
+            r.wall_s,
+            r.cpu_s,
+            r.mcell_steps_per_s,
+            r.mcell_evaluations_per_s,
+            r.rk_steps_per_coupling_step,
+            r.evaluations_per_coupling_step
+        );
+    }
 }

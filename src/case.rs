@@ -573,9 +573,14 @@ pub enum FluidConfig {
         /// Number of cells along the tank.
         #[serde(default = "d_sw_cells")]
         cells: usize,
-        /// Courant number of the SSP-RK3 steps.
+        /// Courant number of the SSP-RK3 steps (per stage).
         #[serde(default = "d_sw_cfl")]
         cfl: f64,
+        /// Time integration: `ssp_rk3` (default, third order) or `ssp_rk32` (second
+        /// order, three stages of half the step: steps twice as long at the same
+        /// Courant number per stage).
+        #[serde(default)]
+        time_scheme: slosh_fluid::SwTimeScheme,
         /// Friction of the bottom and the front/back walls: `laminar` (default),
         /// `turbulent` or `none`.
         #[serde(default)]
@@ -960,7 +965,7 @@ impl FluidConfig {
     }
     /// The parameters of a shallow-water fluid (an error for other models).
     pub fn shallow_water_params(&self) -> Result<slosh_fluid::ShallowWaterParams> {
-        let FluidConfig::ShallowWater { tank, liquid, cells, cfl, friction, dispersion_correction, vertical_inertia, gravity } = self else {
+        let FluidConfig::ShallowWater { tank, liquid, cells, cfl, time_scheme, friction, dispersion_correction, vertical_inertia, gravity } = self else {
             bail!("not a shallow-water fluid");
         };
         let (rho, nu) = liquid.properties()?;
@@ -974,6 +979,7 @@ impl FluidConfig {
             g: *gravity,
             cells: *cells,
             cfl: *cfl,
+            time_scheme: *time_scheme,
             friction: *friction,
             dispersion_correction: *dispersion_correction,
             vertical_inertia: *vertical_inertia,

@@ -176,12 +176,12 @@ pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
         Some(FluidConfig::LinearSloshing { modes, .. }) => {
             wall += steps * sub("fluid") * *modes as f64 * COST_MODE_STEP_S;
         }
-        Some(FluidConfig::ShallowWater { tank, cells, cfl, .. }) => {
+        Some(FluidConfig::ShallowWater { tank, cells, cfl, time_scheme, .. }) => {
             // The CFL step for shallow-water waves on the fill plus a 1 m/s flow,
             // at least one step of three stages per coupling step.
             let n = *cells as f64;
             let wave = (9.81 * tank.fill).sqrt() + 1.0;
-            let sw_dt = (cfl * tank.length / n / wave).min(dt / sub("fluid"));
+            let sw_dt = (time_scheme.ssp_coefficient() * cfl * tank.length / n / wave).min(dt / sub("fluid"));
             wall += (span / sw_dt).ceil() * 3.0 * n * COST_SW_CELL_STAGE_S;
         }
         _ => wall += steps * sub("fluid") * COST_RK4_SUBSTEP_S,

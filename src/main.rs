@@ -185,10 +185,10 @@ enum Command {
         /// shallow-water runs, at least three).
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
-        /// Only the shallow-water row.
+        /// Only the shallow-water rows.
         #[arg(long)]
         shallow_water: bool,
-        /// The shallow-water row's case.
+        /// The shallow-water rows' case (run as it is and with `fluid.time_scheme = ssp_rk32`).
         #[arg(long, default_value = "cases/spheric9_water_sw.json")]
         sw_case: PathBuf,
         /// Run the shallow-water case to this time instead of its end time [s].
@@ -416,14 +416,17 @@ fn real_main() -> Result<bool> {
         }
         Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time } => {
             let rows = if shallow_water { Vec::new() } else { bench::run(seconds, quick, dimension)? };
-            // The shallow-water row is one-dimensional: not with --dimension.
+            // The shallow-water rows are one-dimensional: not with --dimension.
             let sw = if shallow_water || dimension.is_none() {
                 if !rows.is_empty() {
                     println!();
                 }
-                let r = bench::shallow_water(&sw_case, sw_end_time, seconds, 3)?;
-                bench::print_shallow_water(&r);
-                Some(r)
+                let mut sw = Vec::new();
+                for scheme in [None, Some("ssp_rk32")] {
+                    sw.push(bench::shallow_water(&sw_case, sw_end_time, scheme, seconds, 3)?);
+                }
+                bench::print_shallow_water(&sw);
+                Some(sw)
             } else {
                 None
             };

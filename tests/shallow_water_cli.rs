@@ -82,27 +82,40 @@ fn a_resumed_shallow_water_run_matches_a_straight_one_bit_for_bit() {
     }
 }
 
-/// `slosh bench --shallow-water`: the row's counts are the liquid's own (three
-/// evaluations per SSP-RK3 step plus at most one at each coupling step's start, the RK
-/// steps those the CFL limit of 2 ms coupling steps needs), no timing asserted.
+/// `slosh bench --shallow-water`: the rows' counts are the liquid's own (three
+/// evaluations per Runge-Kutta step plus at most one at each coupling step's start, the
+/// RK steps those the CFL limit of 2 ms coupling steps needs), no timing asserted.
 #[test]
-fn the_bench_row_counts_the_liquids_steps_and_evaluations() {
+fn the_bench_rows_count_the_liquids_steps_and_evaluations() {
     let dir = tempfile::tempdir().unwrap();
     let j = dir.path().join("bench.json");
     let out = slosh(&["bench", "--shallow-water", "--sw-end-time", "0.5", "--seconds", "0", "--json", j.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&j);
-    let r = &v["shallow_water"];
     assert_eq!(v["sph"].as_array().map(|a| a.len()), Some(0));
-    let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("no {k} in {r}"));
-    assert_eq!((f("cells"), f("coupling_steps"), f("simulated_s"), f("runs")), (200.0, 250.0, 0.5, 3.0));
-    let (steps, evals) = (f("coupling_steps"), f("evaluations"));
-    let rk = f("rk_steps_per_coupling_step") * steps;
-    assert_eq!(f("evaluations_per_coupling_step"), evals / steps);
-    assert!(evals >= 3.0 * rk && evals <= 3.0 * rk + steps, "{evals} evaluations, {rk} RK steps");
-    // At rest and at small roll the fastest wave is sqrt(g h) = 0.95 m/s: one step of
-    // 0.45 dx / 0.95 = 2.1 ms covers a coupling step, and none takes more than two.
-    assert!(rk >= steps && rk <= 2.0 * steps, "{rk}");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("| cases/spheric9_water_sw.json | 200 | 0.5 | 250 | 3 |"), "{text}");
+    let rows = v["shallow_water"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for (r, scheme) in rows.iter().zip(["ssp_rk3", "ssp_rk32"]) {
+        let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("no {k} in {r}"));
+        assert_eq!(r["time_scheme"], scheme);
+        assert_eq!((f("cells"), f("coupling_steps"), f("simulated_s"), f("runs")), (200.0, 250.0, 0.5, 3.0));
+        let (steps, evals) = (f("coupling_steps"), f("evaluations"));
+        let rk = f("rk_steps_per_coupling_step") * steps;
+        assert_eq!(f("evaluations_per_coupling_step"), evals / steps);
+        assert!(evals >= 3.0 * rk && evals <= 3.0 * rk + steps, "{scheme}: {evals} evaluations, {rk} RK steps");
+        // At rest and at small roll the fastest wave is sqrt(g h) = 0.95 m/s: a step of
+        // 0.45 dx / 0.95 = 2.1 ms (SSP-RK3) or twice that (SSP-RK(3,2)) covers a
+        // coupling step, and none takes more than two.
+        assert!(rk >= steps && rk <= 2.0 * steps, "{scheme}: {rk}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(&format!("| cases/spheric9_water_sw.json | {scheme} | 200 | 0.5 | 250 | 3 |")), "{text}");
+    }
+    // SSP-RK(3,2): one step a coupling step, its two later stages, its end and the
+    // coupling step's start (the fluid steps first, on the predicted roll, so the start
+    // is a new roll): four evaluations
+    let r = &rows[1];
+    assert_eq!(r["rk_steps_per_coupling_step"].as_f64(), Some(1.0));
+    // (fewer while the tank sticks at rest: a start of the same roll is not repeated).
+    let e = r["evaluations_per_coupling_step"].as_f64().unwrap();
+    assert!(e > 3.5 && e <= 4.0, "{r}");
 }

@@ -82,7 +82,7 @@ pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD};
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};
 pub use spec::LiquidSpec;
-pub use shallow_water::{ShallowWater, ShallowWaterLiquid, ShallowWaterParams, ShallowWaterState, SwFriction};
+pub use shallow_water::{ShallowWater, ShallowWaterLiquid, ShallowWaterParams, ShallowWaterState, SwFriction, SwTimeScheme};
 pub use symplectic::Symplectic;
 pub use tait::Tait;
 pub use tank::Tank;

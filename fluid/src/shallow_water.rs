@@ -148,6 +148,31 @@ pub enum SwFriction {
     Turbulent,
 }
 
+/// The time integration of the shallow-water scheme.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SwTimeScheme {
+    /// Shu and Osher's strong-stability-preserving Runge-Kutta of third order, three
+    /// stages (SSP coefficient 1): steps of `cfl dx / s`.
+    #[default]
+    SspRk3,
+    /// The optimal three-stage second-order SSP Runge-Kutta (SSP coefficient 2): each
+    /// stage a forward-Euler step of half the step, so steps of `2 cfl dx / s` at the
+    /// same Courant number per stage (the same positivity margin), and two thirds of
+    /// the evaluations per unit time.
+    SspRk32,
+}
+
+impl SwTimeScheme {
+    /// The SSP coefficient: the step is this times `cfl dx / s`.
+    pub fn ssp_coefficient(self) -> f64 {
+        match self {
+            SwTimeScheme::SspRk3 => 1.0,
+            SwTimeScheme::SspRk32 => 2.0,
+        }
+    }
+}
+
 /// The tank, the liquid and the numerics; SI units.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShallowWaterParams {
@@ -167,8 +192,12 @@ pub struct ShallowWaterParams {
     pub g: f64,
     /// Number of cells.
     pub cells: usize,
-    /// Courant number of the SSP-RK3 step.
+    /// Courant number of the SSP-RK3 step (per stage, of the forward-Euler steps the
+    /// stages are made of).
     pub cfl: f64,
+    /// The time integration.
+    #[serde(default)]
+    pub time_scheme: SwTimeScheme,
     /// Friction.
     pub friction: SwFriction,
     /// Tunes the first mode to the exact linear frequency.
@@ -191,6 +220,7 @@ impl Default for ShallowWaterParams {
             g: 9.81,
             cells: 200,
             cfl: 0.45,
+            time_scheme: SwTimeScheme::SspRk3,
             friction: SwFriction::Laminar,
             dispersion_correction: false,
             vertical_inertia: false,
@@ -657,7 +687,15 @@ impl ShallowWater {
         self.evaluate(&h, &hu, kin);
         self.h = h;
         self.hu = hu;
-        self.params.cfl * self.dx / self.s.max_speed.max(1e-9)
+        self.courant() * self.dx / self.s.max_speed.max(1e-9)
+    }
+
+    /// The Courant number of a whole step: `cfl` times the scheme's SSP coefficient.
+    fn courant(&self) -> f64 {
+        match self.params.time_scheme {
+            SwTimeScheme::SspRk3 => self.params.cfl,
+            SwTimeScheme::SspRk32 => 2.0 * self.params.cfl,
+        }
     }
 
     /// One SSP-RK3 step of `dt` from roll `kin(0)` to `kin(dt)`, then the implicit
@@ -711,6 +749,58 @@ impl ShallowWater {
         self.state_changed();
     }
 
+    /// One SSP-RK(3,2) step of `dt` (three forward-Euler stages of `dt / 2`, the last
+    /// averaged with the start), then the implicit friction; the scratch as for
+    /// [`Self::rk3`].
+    fn rk32(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
+        let n = self.h.len();
+        let half = 0.5 * dt;
+        let mut b = std::mem::take(&mut self.stage);
+        b.resize(6 * n, 0.0);
+        let (h0, rest) = b.split_at_mut(n);
+        let (q0, rest) = rest.split_at_mut(n);
+        let (h1, rest) = rest.split_at_mut(n);
+        let (q1, rest) = rest.split_at_mut(n);
+        let (h2, q2) = rest.split_at_mut(n);
+        h0.copy_from_slice(&self.h);
+        q0.copy_from_slice(&self.hu);
+        let clean = |h: &mut [f64], q: &mut [f64]| {
+            for i in 0..h.len() {
+                if h[i] <= DRY_DEPTH {
+                    h[i] = h[i].max(0.0);
+                    q[i] = 0.0;
+                }
+            }
+        };
+        for i in 0..n {
+            h1[i] = h0[i] + half * self.s.rhs_h[i];
+            q1[i] = q0[i] + half * self.s.rhs_hu[i];
+        }
+        clean(h1, q1);
+        self.evaluate(h1, q1, kin(half));
+        for i in 0..n {
+            h2[i] = h1[i] + half * self.s.rhs_h[i];
+            q2[i] = q1[i] + half * self.s.rhs_hu[i];
+        }
+        clean(h2, q2);
+        self.evaluate(h2, q2, kin(dt));
+        for i in 0..n {
+            self.h[i] = (h0[i] + 2.0 * (h2[i] + half * self.s.rhs_h[i])) / 3.0;
+            self.hu[i] = (q0[i] + 2.0 * (q2[i] + half * self.s.rhs_hu[i])) / 3.0;
+        }
+        let (mut h, mut q) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
+        clean(&mut h, &mut q);
+        if self.params.friction != SwFriction::None {
+            for (qi, r) in q.iter_mut().zip(&self.rates) {
+                *qi /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
+            }
+        }
+        self.h = h;
+        self.hu = q;
+        self.stage = b;
+        self.state_changed();
+    }
+
     /// Advances by `dt` under the roll `kin(tau)` (tau from 0 to `dt`) in SSP-RK3 steps at
     /// the Courant number; returns the number of steps. `on_step(model, tau)` is called
     /// after each step with the scratch evaluated at the new state under `kin(tau)`.
@@ -724,7 +814,7 @@ impl ShallowWater {
             if !fresh {
                 self.refresh(kin(tau));
             }
-            let limit = self.params.cfl * self.dx / self.s.max_speed.max(1e-9);
+            let limit = self.courant() * self.dx / self.s.max_speed.max(1e-9);
             let remaining = dt - tau;
             let mut step = limit.min(remaining);
             // Avoid a sliver at the end.
@@ -732,7 +822,10 @@ impl ShallowWater {
                 step = 0.5 * remaining;
             }
             let t0 = tau;
-            self.rk3(step, &|s| kin(t0 + s));
+            match self.params.time_scheme {
+                SwTimeScheme::SspRk3 => self.rk3(step, &|s| kin(t0 + s)),
+                SwTimeScheme::SspRk32 => self.rk32(step, &|s| kin(t0 + s)),
+            }
             tau = if remaining <= step { dt } else { tau + step };
             self.refresh(kin(tau));
             fresh = true;
@@ -757,6 +850,7 @@ impl ShallowWater {
         self.hu = hu;
         self.refreshed_at = Some(bits);
     }
+
 
     /// The liquid's moment on the tank about O, full depth \[N m\]: bottom pressure, side
     /// walls, bottom shear and front/back wall friction, for the state and the roll `kin`

@@ -8,7 +8,7 @@
 use std::f64::consts::PI;
 
 use slosh_fluid::linear_sloshing::{LinearSloshingParams, ModalDamping};
-use slosh_fluid::{Liquid, LinearSloshingLiquid, RollKinematics, ShallowWaterLiquid, ShallowWaterParams, SwFriction};
+use slosh_fluid::{Liquid, LinearSloshingLiquid, RollKinematics, ShallowWaterLiquid, ShallowWaterParams, SwFriction, SwTimeScheme};
 
 const G: f64 = 9.81;
 
@@ -174,7 +174,13 @@ fn dam_break_on_a_wet_bed_matches_stoker_and_its_bore_loses_the_rankine_hugoniot
 /// The first mode released from a small odd surface in the level tank, inviscid: its
 /// frequency from the right wall's upward zero crossings.
 fn first_mode(cells: usize, corrected: bool) -> f64 {
-    let mut liq = sw(cells, SwFriction::None, corrected);
+    first_mode_of(sw(cells, SwFriction::None, corrected)).0
+}
+
+/// The first mode's frequency of a free 0.5 mm wave in `liq`, and the mean Runge-Kutta
+/// steps per 2 ms step.
+fn first_mode_of(mut liq: ShallowWaterLiquid) -> (f64, f64) {
+    let cells = liq.model().depths().len();
     let (x, k) = (liq.model().centres().to_vec(), PI / 0.9);
     let dx = liq.model().dx();
     // Cell averages of 0.092 + a sin(k x).
@@ -185,9 +191,12 @@ fn first_mode(cells: usize, corrected: bool) -> f64 {
     let ie = var(&liq, "eta_right");
     let dt = 0.002;
     let (mut prev, mut crossings) = (liq.variable(ie), Vec::new());
-    for n in 0..(4.2 / dt) as usize {
+    let (isub, mut substeps) = (var(&liq, "substeps"), 0.0);
+    let steps = (4.2 / dt) as usize;
+    for n in 0..steps {
         let t = n as f64 * dt;
         liq.advance(t, dt, RollKinematics::held([0.0; 3])).unwrap();
+        substeps += liq.variable(isub);
         let e = liq.variable(ie);
         if prev < 0.0 && e >= 0.0 {
             crossings.push(t + dt * prev / (prev - e));
@@ -195,7 +204,7 @@ fn first_mode(cells: usize, corrected: bool) -> f64 {
         prev = e;
     }
     let (a0, a1) = (crossings[0], *crossings.last().unwrap());
-    2.0 * PI * (crossings.len() - 1) as f64 / (a1 - a0)
+    (2.0 * PI * (crossings.len() - 1) as f64 / (a1 - a0), substeps / steps as f64)
 }
 
 #[test]
@@ -380,4 +389,31 @@ fn evaluations_are_three_per_rk_step_and_the_start_is_not_evaluated_twice() {
     }
     // The held steps and the first (the start is the initialisation's roll).
     assert!(repeats >= 51, "{repeats}");
+}
+
+/// The second-order SSP-RK(3,2) option: a tilted liquid stays at rest with the exact
+/// static moment (the well-balancing is the space discretisation's) in half as many
+/// Runge-Kutta steps as SSP-RK3 over 10 ms coupling steps, and a free first mode on 100
+/// cells keeps SSP-RK3's frequency to 1e-4 (measured: 4e-6).
+#[test]
+fn ssp_rk32_is_well_balanced_and_keeps_the_first_mode() {
+    let p = |cells| ShallowWaterParams { cells, time_scheme: SwTimeScheme::SspRk32, ..Default::default() };
+    let th = 5f64.to_radians();
+    let mut liq = ShallowWaterLiquid::new(p(200)).unwrap();
+    let rows = drive(&mut liq, 2.0, 0.01, |_| [th, 0.0, 0.0]);
+    let exact = polygon_moment(th);
+    let worst_q = rows.iter().map(|r| (r.1 - exact).abs()).fold(0.0, f64::max);
+    assert!(worst_q < 1e-10 * exact.abs(), "{worst_q}");
+    // 10 ms coupling steps: SSP-RK(3,2) takes half as many steps as SSP-RK3.
+    let (sub, sub3) = (rows.last().unwrap().2[var(&liq, "substeps")], {
+        let mut l3 = sw(200, SwFriction::Laminar, false);
+        drive(&mut l3, 0.02, 0.01, |_| [th, 0.0, 0.0]).last().unwrap().2[var(&l3, "substeps")]
+    });
+    eprintln!("static tilt 5 deg, SSP-RK(3,2): worst |Q - exact| {worst_q:.2e} N m; RK steps per 10 ms: {sub} (SSP-RK3 {sub3})");
+    assert!(sub < sub3 && sub >= 0.5 * sub3 - 1.0, "{sub} vs {sub3}");
+    let (w32, s32) = first_mode_of(ShallowWaterLiquid::new(ShallowWaterParams { friction: SwFriction::None, ..p(100) }).unwrap());
+    let (w3, s3) = first_mode_of(sw(100, SwFriction::None, false));
+    eprintln!("first mode, 100 cells: SSP-RK(3,2) {w32:.6} rad/s in {s32} steps per 2 ms, SSP-RK3 {w3:.6} in {s3}");
+    assert!((w32 / w3 - 1.0).abs() < 1e-4, "{w32} vs {w3}");
+    assert!(s32 <= s3, "{s32} vs {s3}");
 }
