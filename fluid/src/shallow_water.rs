@@ -43,7 +43,9 @@
 //! surface level `eta = h + z` and of `u` with a generalised minmod limiter (theta = 1.3),
 //! falling back to reconstructing `h` where the level's faces would be negative (a dry
 //! or drying cell); strong-stability-preserving Runge-Kutta of third order (Shu-Osher) at
-//! a Courant number `cfl` (0.45 by default) of the fastest face wave. The gravity along
+//! a Courant number `cfl` (0.45 by default) of the fastest face wave, or, with
+//! [`SwTimeScheme::SspRk32`], the three-stage second-order SSP Runge-Kutta in steps twice
+//! as long at the same Courant number per stage. The gravity along
 //! the bottom is written as the slope of a pseudo-bottom `z = x tan phi` under the
 //! normal gravity `g cos phi`, discretised as Audusse et al. (2004)'s hydrostatic
 //! reconstruction (with a continuous pseudo-bottom the star states equal the
