@@ -252,7 +252,7 @@ pub fn shallow_water(case_path: &std::path::Path, end_time: Option<f64>, time_sc
         sim.initialize()?;
         let fi = sim.system().index_of("fluid").context("the case has no fluid")?;
         let fluid = |sim: &mut slosh_coupler::CoSimulation, name: &str| -> Result<f64> {
-            Ok(slosh_coupler::get_by_name(sim.system_mut().component_mut(fi), name).with_context(|| format!("the fluid's `{name}` (a shallow-water case?)"))?)
+            slosh_coupler::get_by_name(sim.system_mut().component_mut(fi), name).with_context(|| format!("the fluid's `{name}` (a shallow-water case?)"))
         };
         cells = case_cells(&case).context("the case's fluid is not shallow water")?;
         let (mut rk, mut ev) = (0.0, 0.0);
