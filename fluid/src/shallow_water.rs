@@ -43,7 +43,9 @@
 //! surface level `eta = h + z` and of `u` with a generalised minmod limiter (theta = 1.3),
 //! falling back to reconstructing `h` where the level's faces would be negative (a dry
 //! or drying cell); strong-stability-preserving Runge-Kutta of third order (Shu-Osher) at
-//! a Courant number `cfl` (0.45 by default) of the fastest face wave. The gravity along
+//! a Courant number `cfl` (0.45 by default) of the fastest face wave, or, with
+//! [`SwTimeScheme::SspRk32`], the three-stage second-order SSP Runge-Kutta in steps twice
+//! as long at the same Courant number per stage. The gravity along
 //! the bottom is written as the slope of a pseudo-bottom `z = x tan phi` under the
 //! normal gravity `g cos phi`, discretised as Audusse et al. (2004)'s hydrostatic
 //! reconstruction (with a continuous pseudo-bottom the star states equal the
@@ -148,6 +150,31 @@ pub enum SwFriction {
     Turbulent,
 }
 
+/// The time integration of the shallow-water scheme.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SwTimeScheme {
+    /// Shu and Osher's strong-stability-preserving Runge-Kutta of third order, three
+    /// stages (SSP coefficient 1): steps of `cfl dx / s`.
+    #[default]
+    SspRk3,
+    /// The optimal three-stage second-order SSP Runge-Kutta (SSP coefficient 2): each
+    /// stage a forward-Euler step of half the step, so steps of `2 cfl dx / s` at the
+    /// same Courant number per stage (the same positivity margin), and two thirds of
+    /// the evaluations per unit time.
+    SspRk32,
+}
+
+impl SwTimeScheme {
+    /// The SSP coefficient: the step is this times `cfl dx / s`.
+    pub fn ssp_coefficient(self) -> f64 {
+        match self {
+            SwTimeScheme::SspRk3 => 1.0,
+            SwTimeScheme::SspRk32 => 2.0,
+        }
+    }
+}
+
 /// The tank, the liquid and the numerics; SI units.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShallowWaterParams {
@@ -167,8 +194,12 @@ pub struct ShallowWaterParams {
     pub g: f64,
     /// Number of cells.
     pub cells: usize,
-    /// Courant number of the SSP-RK3 step.
+    /// Courant number of the SSP-RK3 step (per stage, of the forward-Euler steps the
+    /// stages are made of).
     pub cfl: f64,
+    /// The time integration.
+    #[serde(default)]
+    pub time_scheme: SwTimeScheme,
     /// Friction.
     pub friction: SwFriction,
     /// Tunes the first mode to the exact linear frequency.
@@ -191,6 +222,7 @@ impl Default for ShallowWaterParams {
             g: 9.81,
             cells: 200,
             cfl: 0.45,
+            time_scheme: SwTimeScheme::SspRk3,
             friction: SwFriction::Laminar,
             dispersion_correction: false,
             vertical_inertia: false,
@@ -246,12 +278,22 @@ struct Rates {
 /// The reconstruction and fluxes of one evaluation, kept for the moment.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
+    /// Velocity, level and depth with a ghost cell at each wall (`n + 2`): the wall's
+    /// ghost mirrors the level and the depth and reverses the velocity.
     u: Vec<f64>,
     eta: Vec<f64>,
+    hg: Vec<f64>,
     /// Depth difference across each cell (slope times dx) \[m\].
     dh: Vec<f64>,
     /// Velocity difference across each cell \[m/s\].
     du: Vec<f64>,
+    /// The reconstructed depths and velocities at each cell's left and right faces.
+    h_left: Vec<f64>,
+    h_right: Vec<f64>,
+    u_left: Vec<f64>,
+    u_right: Vec<f64>,
+    /// The largest wave speed of each face.
+    speed: Vec<f64>,
     /// Mass and momentum flux at faces 0..=n.
     fh: Vec<f64>,
     fm: Vec<f64>,
@@ -277,16 +319,32 @@ pub struct ShallowWater {
     h: Vec<f64>,
     hu: Vec<f64>,
     rates: Vec<Rates>,
+    /// `1 +` the added-mass fraction of each cell (the divisor of the momentum rate).
+    mass_divisor: Vec<f64>,
+    /// Whether `rates` are of the current state.
+    rates_current: bool,
+    /// The roll (as bits) under which the scratch was last evaluated by
+    /// [`Self::refresh`] of the current state; `None` after any other evaluation or a
+    /// change of state.
+    refreshed_at: Option<[u64; 3]>,
+    /// Face positions, 0..=n \[m\].
+    xf: Vec<f64>,
     s: Scratch,
     /// Runge-Kutta stage buffers.
     stage: Vec<f64>,
+    /// Right-hand-side evaluations since the model was made.
+    evaluations: u64,
 }
 
+/// The limited difference of the neighbours' differences `a` (left) and `b` (right).
+/// Written without a branch (both values computed, one selected) so that loops over
+/// cells vectorise.
+#[inline(always)]
 fn limit(a: f64, b: f64) -> f64 {
+    let m = (LIMITER_THETA * a.abs()).min(0.5 * (a + b).abs()).min(LIMITER_THETA * b.abs());
     if a * b <= 0.0 {
         0.0
     } else {
-        let m = (LIMITER_THETA * a.abs()).min(0.5 * (a + b).abs()).min(LIMITER_THETA * b.abs());
         m.copysign(a)
     }
 }
@@ -315,6 +373,29 @@ fn hll(g: f64, hl: f64, ul: f64, hr: f64, ur: f64) -> (f64, f64, f64) {
     } else {
         let d = 1.0 / (sr - sl);
         ((sr * ql - sl * qr + sl * sr * (hr - hl)) * d, (sr * ml - sl * mr + sl * sr * (qr - ql)) * d, speed)
+    }
+}
+
+/// [`hll`] without branches (every case computed, the right one selected: the same
+/// operations, so the same values), for the vectorised loop over the inner faces.
+#[inline(always)]
+fn hll_select(g: f64, hl: f64, ul: f64, hr: f64, ur: f64) -> (f64, f64, f64) {
+    let (dry_l, dry_r) = (hl <= DRY_DEPTH, hr <= DRY_DEPTH);
+    let (cl, cr) = ((g * hl).sqrt(), (g * hr).sqrt());
+    let (wet_sl, wet_sr) = ((ul - cl).min(ur - cr), (ul + cl).max(ur + cr));
+    let sl = if dry_l { ur - 2.0 * cr } else if dry_r { ul - cl } else { wet_sl };
+    let sr = if dry_l { ur + cr } else if dry_r { ul + 2.0 * cl } else { wet_sr };
+    let (ql, qr) = (hl * ul, hr * ur);
+    let (ml, mr) = (ql * ul + 0.5 * g * hl * hl, qr * ur + 0.5 * g * hr * hr);
+    let speed = sl.abs().max(sr.abs());
+    let d = 1.0 / (sr - sl);
+    let (sh, sm) = ((sr * ql - sl * qr + sl * sr * (hr - hl)) * d, (sr * ml - sl * mr + sl * sr * (qr - ql)) * d);
+    let fh = if sl >= 0.0 { ql } else if sr <= 0.0 { qr } else { sh };
+    let fm = if sl >= 0.0 { ml } else if sr <= 0.0 { mr } else { sm };
+    if dry_l && dry_r {
+        (0.0, 0.0, 0.0)
+    } else {
+        (fh, fm, speed)
     }
 }
 
@@ -354,15 +435,24 @@ impl ShallowWater {
             h: vec![params.fill; n],
             hu: vec![0.0; n],
             rates: vec![Rates::default(); n],
+            mass_divisor: vec![1.0; n],
+            rates_current: false,
+            refreshed_at: None,
+            xf: (0..=n).map(|j| -0.5 * params.length + j as f64 * dx).collect(),
             s: Scratch::default(),
             stage: Vec::new(),
+            evaluations: 0,
         };
         let s = &mut sw.s;
-        for v in [&mut s.u, &mut s.eta, &mut s.dh, &mut s.du, &mut s.rhs_h, &mut s.rhs_hu] {
+        for v in [&mut s.dh, &mut s.du, &mut s.h_left, &mut s.h_right, &mut s.u_left, &mut s.u_right, &mut s.rhs_h, &mut s.rhs_hu] {
             *v = vec![0.0; n];
         }
-        s.fh = vec![0.0; n + 1];
-        s.fm = vec![0.0; n + 1];
+        for v in [&mut s.u, &mut s.eta, &mut s.hg] {
+            *v = vec![0.0; n + 2];
+        }
+        for v in [&mut s.fh, &mut s.fm, &mut s.speed] {
+            *v = vec![0.0; n + 1];
+        }
         Ok(sw)
     }
 
@@ -395,6 +485,19 @@ impl ShallowWater {
         PI / self.params.length * (self.alpha * self.params.g * self.params.fill).sqrt()
     }
 
+    /// The right-hand-side evaluations made since the model was made (three per SSP-RK3
+    /// step, one per [`Self::refresh`] that is not of the state and roll of the last one,
+    /// one per [`Self::stable_step`]).
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
+    }
+
+    /// The state changed: the friction rates and the last refresh are no longer of it.
+    fn state_changed(&mut self) {
+        self.rates_current = false;
+        self.refreshed_at = None;
+    }
+
     /// Replaces the state (depths clipped at zero, dry cells at rest).
     pub fn set_state(&mut self, h: &[f64], hu: &[f64]) -> Result<(), String> {
         if h.len() != self.h.len() || hu.len() != self.hu.len() {
@@ -404,6 +507,7 @@ impl ShallowWater {
             self.h[i] = h[i].max(0.0);
             self.hu[i] = if self.h[i] > DRY_DEPTH { hu[i] } else { 0.0 };
         }
+        self.state_changed();
         Ok(())
     }
 
@@ -443,6 +547,7 @@ impl ShallowWater {
             self.h[i] = mean(c, xi - 0.5 * dx, xi + 0.5 * dx);
             self.hu[i] = 0.0;
         }
+        self.state_changed();
     }
 
     fn bottom_coefficients(&self, h: f64) -> (f64, f64) {
@@ -463,9 +568,10 @@ impl ShallowWater {
 
     /// The friction rates of every cell for the current state.
     fn update_rates(&mut self) {
-        if self.params.friction == SwFriction::None {
+        if self.params.friction == SwFriction::None || self.rates_current {
             return;
         }
+        self.rates_current = true;
         let b = self.params.depth;
         for i in 0..self.h.len() {
             let h = self.h[i];
@@ -477,11 +583,18 @@ impl ShallowWater {
                 dwal = dwal.max(2.0 * TURBULENT_CF * u / b);
             }
             self.rates[i] = Rates { damp_bottom: dbot, damp_walls: dwal, mass: mb + self.walls.1, mass_bottom: mb };
+            self.mass_divisor[i] = 1.0 + self.rates[i].mass;
         }
     }
 
     /// Evaluates the rates of `(h, hu)` under the roll `kin` into the scratch.
+    ///
+    /// Loops over cells and faces in arrays without branches (ghost cells at the walls,
+    /// both sides of every choice computed and one selected) so that they vectorise; the
+    /// wall faces are done apart with [`hll`].
     fn evaluate(&mut self, h: &[f64], hu: &[f64], kin: [f64; 3]) {
+        self.evaluations += 1;
+        self.refreshed_at = None;
         let n = h.len();
         let p = self.params;
         let (phi, w, a) = (kin[0], kin[1], kin[2]);
@@ -490,64 +603,83 @@ impl ShallowWater {
         let gflux = self.alpha * p.g * c;
         let (dx, yb) = (self.dx, p.bottom);
         let s = &mut self.s;
-        for i in 0..n {
-            s.u[i] = if h[i] > DRY_DEPTH { hu[i] / h[i] } else { 0.0 };
-            s.eta[i] = h[i] + self.x[i] * t;
-        }
-        for i in 0..n {
-            let (im, ip) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            // Walls: the level and the depth mirrored, the velocity reversed.
-            let de = limit(s.eta[i] - s.eta[im], s.eta[ip] - s.eta[i]);
-            let mut dh = de - dx * t;
-            if h[i] - 0.5 * dh.abs() < 0.0 {
-                dh = limit(h[i] - h[im], h[ip] - h[i]);
+        let (h, hu, x) = (&h[..n], &hu[..n], &self.x[..n]);
+        {
+            let (ug, eg, hg) = (&mut s.u[..n + 2], &mut s.eta[..n + 2], &mut s.hg[..n + 2]);
+            for i in 0..n {
+                ug[i + 1] = if h[i] > DRY_DEPTH { hu[i] / h[i] } else { 0.0 };
+                eg[i + 1] = h[i] + x[i] * t;
+                hg[i + 1] = h[i];
             }
-            s.dh[i] = dh;
-            let um = if i == 0 { -s.u[0] } else { s.u[im] };
-            let up = if i == n - 1 { -s.u[n - 1] } else { s.u[ip] };
-            s.du[i] = limit(s.u[i] - um, up - s.u[i]);
+            // Walls: the level and the depth mirrored, the velocity reversed.
+            (eg[0], eg[n + 1], hg[0], hg[n + 1]) = (eg[1], eg[n], hg[1], hg[n]);
+            (ug[0], ug[n + 1]) = (-ug[1], -ug[n]);
         }
-        let face = |s: &Scratch, i: usize, side: f64| -> (f64, f64) {
-            let hf = (h[i] + side * 0.5 * s.dh[i]).max(0.0);
-            let uf = if hf > DRY_DEPTH { s.u[i] + side * 0.5 * s.du[i] } else { 0.0 };
-            (hf, uf)
-        };
+        {
+            let (ug, eg, hg) = (&s.u[..n + 2], &s.eta[..n + 2], &s.hg[..n + 2]);
+            let (dhs, dus) = (&mut s.dh[..n], &mut s.du[..n]);
+            let (hl, hr, ul, ur) = (&mut s.h_left[..n], &mut s.h_right[..n], &mut s.u_left[..n], &mut s.u_right[..n]);
+            for i in 0..n {
+                let de = limit(eg[i + 1] - eg[i], eg[i + 2] - eg[i + 1]);
+                let level = de - dx * t;
+                let depth = limit(hg[i + 1] - hg[i], hg[i + 2] - hg[i + 1]);
+                // Reconstructing the level would make a face's depth negative: the depth.
+                let dh = if h[i] - 0.5 * level.abs() < 0.0 { depth } else { level };
+                let du = limit(ug[i + 1] - ug[i], ug[i + 2] - ug[i + 1]);
+                dhs[i] = dh;
+                dus[i] = du;
+                let (hm, hp) = ((h[i] - 0.5 * dh).max(0.0), (h[i] + 0.5 * dh).max(0.0));
+                hl[i] = hm;
+                hr[i] = hp;
+                ul[i] = if hm > DRY_DEPTH { ug[i + 1] - 0.5 * du } else { 0.0 };
+                ur[i] = if hp > DRY_DEPTH { ug[i + 1] + 0.5 * du } else { 0.0 };
+            }
+        }
         let gface = |xf: f64, hl: f64, hr: f64, ul: f64, ur: f64| -> f64 {
             let g = gflux + a * xf - w * w * (yb + 0.25 * (hl + hr)) + w * (ul + ur);
             g.max(1e-3 * p.g)
         };
-        let mut max_speed: f64 = 0.0;
-        for j in 0..=n {
-            let xf = -0.5 * p.length + j as f64 * dx;
-            let ((hl, ul), (hr, ur)) = if j == 0 {
-                let (hr, ur) = face(s, 0, -1.0);
-                ((hr, -ur), (hr, ur))
-            } else if j == n {
-                let (hl, ul) = face(s, n - 1, 1.0);
-                ((hl, ul), (hl, -ul))
-            } else {
-                (face(s, j - 1, 1.0), face(s, j, -1.0))
-            };
-            let g = gface(xf, hl, hr, ul, ur);
-            let (fh, fm, sp) = hll(g, hl, ul, hr, ur);
-            max_speed = max_speed.max(sp);
-            s.fh[j] = if j == 0 || j == n { 0.0 } else { fh };
-            s.fm[j] = fm;
-            if j == 0 {
-                s.wall_h[0] = hl;
-            } else if j == n {
-                s.wall_h[1] = hl;
+        {
+            let (hl, hr, ul, ur) = (&s.h_left[..n], &s.h_right[..n], &s.u_left[..n], &s.u_right[..n]);
+            let (xf, fh, fm, speed) = (&self.xf[..n + 1], &mut s.fh[..n + 1], &mut s.fm[..n + 1], &mut s.speed[..n + 1]);
+            // The inner faces: the right side of cell j - 1 against the left of cell j.
+            for j in 1..n {
+                let (h0, u0, h1, u1) = (hr[j - 1], ur[j - 1], hl[j], ul[j]);
+                let (f, m, sp) = hll_select(gface(xf[j], h0, h1, u0, u1), h0, u0, h1, u1);
+                fh[j] = f;
+                fm[j] = m;
+                speed[j] = sp;
             }
+            // The walls: the face state mirrored, no mass flux.
+            let (h0, u0) = (hl[0], ul[0]);
+            let (_, m, sp) = hll(gface(xf[0], h0, h0, -u0, u0), h0, -u0, h0, u0);
+            (fh[0], fm[0], speed[0]) = (0.0, m, sp);
+            let (h1, u1) = (hr[n - 1], ur[n - 1]);
+            let (_, m, sp) = hll(gface(xf[n], h1, h1, u1, -u1), h1, u1, h1, -u1);
+            (fh[n], fm[n], speed[n]) = (0.0, m, sp);
+            s.wall_h = [h0, h1];
+            // The largest speed (exact in any order), four lanes.
+            let mut lanes = [0.0f64; 4];
+            let mut chunks = speed.chunks_exact(4);
+            for q in &mut chunks {
+                for k in 0..4 {
+                    lanes[k] = lanes[k].max(q[k]);
+                }
+            }
+            let rest = chunks.remainder().iter().fold(0.0f64, |m, &v| m.max(v));
+            s.max_speed = lanes.iter().fold(rest, |m, &v| m.max(v));
         }
-        s.max_speed = max_speed;
         let extra = (1.0 - self.alpha) * p.g * sn;
-        for (i, &hi) in h.iter().enumerate() {
-            let (hl, hr) = ((hi - 0.5 * s.dh[i]).max(0.0), (hi + 0.5 * s.dh[i]).max(0.0));
-            let ux = s.du[i] / dx;
-            let src = -gflux * 0.5 * (hl + hr) * t + hi * (a * (yb + 0.5 * hi) + w * w * self.x[i]) - extra * hi - w * hi * hi * ux;
-            s.rhs_h[i] = -(s.fh[i + 1] - s.fh[i]) / dx;
-            let r = -(s.fm[i + 1] - s.fm[i]) / dx + src;
-            s.rhs_hu[i] = r / (1.0 + self.rates[i].mass);
+        let (hl, hr, dus) = (&s.h_left[..n], &s.h_right[..n], &s.du[..n]);
+        let (fh, fm, md) = (&s.fh[..n + 1], &s.fm[..n + 1], &self.mass_divisor[..n]);
+        let (rh, rq) = (&mut s.rhs_h[..n], &mut s.rhs_hu[..n]);
+        for i in 0..n {
+            let hi = h[i];
+            let ux = dus[i] / dx;
+            let src = -gflux * 0.5 * (hl[i] + hr[i]) * t + hi * (a * (yb + 0.5 * hi) + w * w * x[i]) - extra * hi - w * hi * hi * ux;
+            rh[i] = -(fh[i + 1] - fh[i]) / dx;
+            let r = -(fm[i + 1] - fm[i]) / dx + src;
+            rq[i] = r / md[i];
         }
     }
 
@@ -557,7 +689,15 @@ impl ShallowWater {
         self.evaluate(&h, &hu, kin);
         self.h = h;
         self.hu = hu;
-        self.params.cfl * self.dx / self.s.max_speed.max(1e-9)
+        self.courant() * self.dx / self.s.max_speed.max(1e-9)
+    }
+
+    /// The Courant number of a whole step: `cfl` times the scheme's SSP coefficient.
+    fn courant(&self) -> f64 {
+        match self.params.time_scheme {
+            SwTimeScheme::SspRk3 => self.params.cfl,
+            SwTimeScheme::SspRk32 => 2.0 * self.params.cfl,
+        }
     }
 
     /// One SSP-RK3 step of `dt` from roll `kin(0)` to `kin(dt)`, then the implicit
@@ -608,6 +748,59 @@ impl ShallowWater {
         self.h = h;
         self.hu = q;
         self.stage = b;
+        self.state_changed();
+    }
+
+    /// One SSP-RK(3,2) step of `dt` (three forward-Euler stages of `dt / 2`, the last
+    /// averaged with the start), then the implicit friction; the scratch as for
+    /// [`Self::rk3`].
+    fn rk32(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
+        let n = self.h.len();
+        let half = 0.5 * dt;
+        let mut b = std::mem::take(&mut self.stage);
+        b.resize(6 * n, 0.0);
+        let (h0, rest) = b.split_at_mut(n);
+        let (q0, rest) = rest.split_at_mut(n);
+        let (h1, rest) = rest.split_at_mut(n);
+        let (q1, rest) = rest.split_at_mut(n);
+        let (h2, q2) = rest.split_at_mut(n);
+        h0.copy_from_slice(&self.h);
+        q0.copy_from_slice(&self.hu);
+        let clean = |h: &mut [f64], q: &mut [f64]| {
+            for i in 0..h.len() {
+                if h[i] <= DRY_DEPTH {
+                    h[i] = h[i].max(0.0);
+                    q[i] = 0.0;
+                }
+            }
+        };
+        for i in 0..n {
+            h1[i] = h0[i] + half * self.s.rhs_h[i];
+            q1[i] = q0[i] + half * self.s.rhs_hu[i];
+        }
+        clean(h1, q1);
+        self.evaluate(h1, q1, kin(half));
+        for i in 0..n {
+            h2[i] = h1[i] + half * self.s.rhs_h[i];
+            q2[i] = q1[i] + half * self.s.rhs_hu[i];
+        }
+        clean(h2, q2);
+        self.evaluate(h2, q2, kin(dt));
+        for i in 0..n {
+            self.h[i] = (h0[i] + 2.0 * (h2[i] + half * self.s.rhs_h[i])) / 3.0;
+            self.hu[i] = (q0[i] + 2.0 * (q2[i] + half * self.s.rhs_hu[i])) / 3.0;
+        }
+        let (mut h, mut q) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
+        clean(&mut h, &mut q);
+        if self.params.friction != SwFriction::None {
+            for (qi, r) in q.iter_mut().zip(&self.rates) {
+                *qi /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
+            }
+        }
+        self.h = h;
+        self.hu = q;
+        self.stage = b;
+        self.state_changed();
     }
 
     /// Advances by `dt` under the roll `kin(tau)` (tau from 0 to `dt`) in SSP-RK3 steps at
@@ -623,7 +816,7 @@ impl ShallowWater {
             if !fresh {
                 self.refresh(kin(tau));
             }
-            let limit = self.params.cfl * self.dx / self.s.max_speed.max(1e-9);
+            let limit = self.courant() * self.dx / self.s.max_speed.max(1e-9);
             let remaining = dt - tau;
             let mut step = limit.min(remaining);
             // Avoid a sliver at the end.
@@ -631,7 +824,10 @@ impl ShallowWater {
                 step = 0.5 * remaining;
             }
             let t0 = tau;
-            self.rk3(step, &|s| kin(t0 + s));
+            match self.params.time_scheme {
+                SwTimeScheme::SspRk3 => self.rk3(step, &|s| kin(t0 + s)),
+                SwTimeScheme::SspRk32 => self.rk32(step, &|s| kin(t0 + s)),
+            }
             tau = if remaining <= step { dt } else { tau + step };
             self.refresh(kin(tau));
             fresh = true;
@@ -642,13 +838,21 @@ impl ShallowWater {
     }
 
     /// Evaluates the scratch at the current state under `kin` (for [`Self::moment`]).
+    /// A refresh of the state and the roll (bit for bit) of the last refresh, with no
+    /// step or other evaluation between, finds the scratch already evaluated.
     pub fn refresh(&mut self, kin: [f64; 3]) {
+        let bits = kin.map(f64::to_bits);
+        if self.refreshed_at == Some(bits) {
+            return;
+        }
         self.update_rates();
         let (h, hu) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
         self.evaluate(&h, &hu, kin);
         self.h = h;
         self.hu = hu;
+        self.refreshed_at = Some(bits);
     }
+
 
     /// The liquid's moment on the tank about O, full depth \[N m\]: bottom pressure, side
     /// walls, bottom shear and front/back wall friction, for the state and the roll `kin`
@@ -755,6 +959,9 @@ impl ShallowWater {
 pub struct ShallowWaterLiquid {
     model: ShallowWater,
     state: ShallowWaterState,
+    /// The model's right-hand-side evaluations in the last step (a diagnostic, not part
+    /// of the saved state).
+    step_evaluations: u64,
 }
 
 /// The saved state of a [`ShallowWaterLiquid`].
@@ -775,7 +982,7 @@ pub struct ShallowWaterState {
     vertical_momentum: f64,
 }
 
-const SW_VARIABLES: [LiquidVariable; 9] = [
+const SW_VARIABLES: [LiquidVariable; 10] = [
     LiquidVariable::output("eta_right", "m", "free-surface elevation above the fill at the right wall, tank frame"),
     LiquidVariable::output("work_fluid", "J", "work of Q_fluid on the roll, with the model's inputs"),
     LiquidVariable::output("energy", "J", "the liquid's mechanical energy, inertial frame"),
@@ -785,6 +992,7 @@ const SW_VARIABLES: [LiquidVariable; 9] = [
     LiquidVariable::local("min_depth", "m", "the smallest depth"),
     LiquidVariable::local("substeps", "", "SSP-RK3 steps in the last step"),
     LiquidVariable::local("mass", "kg", "the liquid's mass, full depth"),
+    LiquidVariable::local("evaluations", "", "right-hand-side evaluations of the scheme in the last step"),
 ];
 
 impl ShallowWaterLiquid {
@@ -806,7 +1014,7 @@ impl ShallowWaterLiquid {
             substeps: 0.0,
             vertical_momentum: 0.0,
         };
-        Ok(Self { model, state })
+        Ok(Self { model, state, step_evaluations: 0 })
     }
 
     /// The numerics and the state.
@@ -861,7 +1069,8 @@ impl Liquid for ShallowWaterLiquid {
             5 => self.state.step_mean,
             6 => self.model.depths().iter().copied().fold(f64::INFINITY, f64::min),
             7 => self.state.substeps,
-            _ => self.model.mass(),
+            8 => self.model.mass(),
+            _ => self.step_evaluations as f64,
         }
     }
     fn initialize(&mut self, t0: f64, kinematics: [f64; 3]) -> Result<(), FluidError> {
@@ -873,6 +1082,7 @@ impl Liquid for ShallowWaterLiquid {
         if dt <= 0.0 {
             return Ok(());
         }
+        let evaluations0 = self.model.evaluations();
         let (q0, w0) = (self.state.q, kinematics.value[1]);
         let l0 = self.state.angular_momentum;
         let (mut impulse, mut work, mut wimp) = (0.0, 0.0, 0.0);
@@ -897,7 +1107,8 @@ impl Liquid for ShallowWaterLiquid {
         );
         let end = kinematics.at(dt);
         let lv = self.model.vertical_angular_momentum();
-        let mut q = self.model.moment(end);
+        // The last step ended at dt, under `end`: its moment is the step's.
+        let mut q = if steps > 0 && last_tau == dt { last_q } else { self.model.moment(end) };
         if self.model.params.vertical_inertia {
             // The step's mean of -dLv/dt, held as the moment at the step's end.
             let dlv = lv - self.state.vertical_momentum;
@@ -920,6 +1131,7 @@ impl Liquid for ShallowWaterLiquid {
         self.state.kinematics = end;
         self.state.t = t + dt;
         self.state.substeps = steps as f64;
+        self.step_evaluations = self.model.evaluations() - evaluations0;
         self.sync();
         Ok(())
     }
