@@ -77,7 +77,7 @@ pub use liquid::{decode_state, encode_state, Liquid, LiquidVariable, RollKinemat
 pub use morris1997::Morris1997;
 pub use particles::{Particles, Rates};
 pub use plates::PlateFlow;
-pub use solver::{Counters, Kinematics, Parts, Settings, Solver, SolverState};
+pub use solver::{Counters, Kinematics, PairMode, Parts, Settings, Solver, SolverState};
 pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD};
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};

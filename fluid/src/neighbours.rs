@@ -80,9 +80,10 @@ impl CellList {
     /// particles by cell (stable), or the index of a particle outside the grid.
     pub fn build<const D: usize>(grid: &Grid<D>, x: &[SVector<f64, D>]) -> Result<(Self, Vec<u32>), usize> {
         let nc = grid.n_cells();
-        let mut cells = Vec::with_capacity(x.len());
-        for (i, p) in x.iter().enumerate() {
-            cells.push(grid.cell_of(p).ok_or(i)? as u32);
+        // The cells in parallel (u32::MAX outside the grid), the first outsider by index.
+        let cells: Vec<u32> = x.par_iter().with_min_len(2048).map(|p| grid.cell_of(p).map_or(u32::MAX, |c| c as u32)).collect();
+        if let Some(i) = cells.par_iter().with_min_len(2048).position_first(|&c| c == u32::MAX) {
+            return Err(i);
         }
         let mut start = vec![0u32; nc + 1];
         for &c in &cells {
@@ -126,6 +127,24 @@ impl NeighbourList {
     /// Whether no pairs are stored.
     pub fn is_empty(&self) -> bool {
         self.index.is_empty()
+    }
+
+    /// The entries `(i, j)` for which `keep(i, j)` holds, each row in its order.
+    pub fn filter_rows(&self, keep: impl Fn(usize, u32) -> bool + Sync) -> Self {
+        let n = self.offset.len().saturating_sub(1);
+        let counts: Vec<u32> = (0..n).into_par_iter().with_min_len(256).map(|i| self.of(i).iter().filter(|&&j| keep(i, j)).count() as u32).collect();
+        let offset = prefix_sums(&counts);
+        let mut index = vec![0u32; offset[n] as usize];
+        fill_rows(&offset, &mut index, |i, out| {
+            let mut k = 0;
+            for &j in self.of(i) {
+                if keep(i, j) {
+                    out[k] = j;
+                    k += 1;
+                }
+            }
+        });
+        Self { offset, index }
     }
 
     /// For each query point `q[i]`, the points `x[j]` (binned in `cells`, which must be
@@ -189,36 +208,51 @@ impl NeighbourList {
                 k
             })
             .collect();
-        let mut offset = Vec::with_capacity(n + 1);
-        offset.push(0u32);
-        let mut s = 0u32;
-        for c in &counts {
-            s += c;
-            offset.push(s);
-        }
-        let mut index = vec![0u32; s as usize];
-        // Split the flat array into one slice per block of rows, then fill in parallel.
-        const BLOCK: usize = 256;
-        let mut slices = Vec::with_capacity(n / BLOCK + 1);
-        let mut rest: &mut [u32] = &mut index;
-        for b0 in (0..n).step_by(BLOCK) {
-            let b1 = (b0 + BLOCK).min(n);
-            let len = (offset[b1] - offset[b0]) as usize;
-            let (head, tail) = rest.split_at_mut(len);
-            slices.push((b0, b1, head));
-            rest = tail;
-        }
-        slices.into_par_iter().for_each(|(b0, b1, out)| {
+        let offset = prefix_sums(&counts);
+        let mut index = vec![0u32; offset[n] as usize];
+        fill_rows(&offset, &mut index, |i, out| {
             let mut k = 0;
-            for i in b0..b1 {
-                scan(i, &mut |j| {
-                    out[k] = j;
-                    k += 1;
-                });
-            }
+            scan(i, &mut |j| {
+                out[k] = j;
+                k += 1;
+            });
         });
         Self { offset, index }
     }
+}
+
+/// Row starts from row lengths: `[0, c0, c0 + c1, ...]`.
+pub fn prefix_sums(counts: &[u32]) -> Vec<u32> {
+    let mut offset = Vec::with_capacity(counts.len() + 1);
+    offset.push(0u32);
+    let mut s = 0u32;
+    for c in counts {
+        s += c;
+        offset.push(s);
+    }
+    offset
+}
+
+/// Fills a flat array of rows (row i is `data[offset[i]..offset[i+1]]`) in parallel,
+/// blocks of 256 rows at a time: `fill(i, row)` writes row i. Which thread writes a
+/// row does not change what is written, so the result is thread-count independent.
+pub fn fill_rows<T: Send>(offset: &[u32], data: &mut [T], fill: impl Fn(usize, &mut [T]) + Sync) {
+    const BLOCK: usize = 256;
+    let n = offset.len().saturating_sub(1);
+    let mut slices = Vec::with_capacity(n / BLOCK + 1);
+    let mut rest: &mut [T] = data;
+    for b0 in (0..n).step_by(BLOCK) {
+        let b1 = (b0 + BLOCK).min(n);
+        let (head, tail) = rest.split_at_mut((offset[b1] - offset[b0]) as usize);
+        slices.push((b0, b1, head));
+        rest = tail;
+    }
+    slices.into_par_iter().for_each(|(b0, b1, out)| {
+        let base = offset[b0];
+        for i in b0..b1 {
+            fill(i, &mut out[(offset[i] - base) as usize..(offset[i + 1] - base) as usize]);
+        }
+    });
 }
 
 #[cfg(test)]

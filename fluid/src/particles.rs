@@ -1,6 +1,21 @@
 //! Particles as a structure of arrays.
 
 use nalgebra::SVector;
+use rayon::prelude::*;
+
+/// `v[perm[i]]` for every i, in parallel (the same on any number of threads).
+fn gather<T: Copy + Send + Sync>(v: &[T], perm: &[u32]) -> Vec<T> {
+    perm.par_iter().with_min_len(2048).map(|&i| v[i as usize]).collect()
+}
+
+/// Copies `src` into `dst` (same length) in parallel.
+fn copy<T: Copy + Send + Sync>(dst: &mut Vec<T>, src: &[T]) {
+    if dst.len() != src.len() {
+        dst.clone_from(&src.to_vec());
+        return;
+    }
+    dst.par_chunks_mut(4096).zip(src.par_chunks(4096)).for_each(|(d, s)| d.copy_from_slice(s));
+}
 
 /// Fluid particles: positions, velocities and densities in separate arrays, all of
 /// the same mass. Fields are private; slices give access.
@@ -61,15 +76,15 @@ impl<const D: usize> Particles<D> {
     }
     /// Reorders every array by `perm` (new i = old perm\[i\]).
     pub fn permute(&mut self, perm: &[u32]) {
-        self.x = perm.iter().map(|&i| self.x[i as usize]).collect();
-        self.v = perm.iter().map(|&i| self.v[i as usize]).collect();
-        self.rho = perm.iter().map(|&i| self.rho[i as usize]).collect();
+        self.x = gather(&self.x, perm);
+        self.v = gather(&self.v, perm);
+        self.rho = gather(&self.rho, perm);
     }
     /// Copies another set of the same size into this one without reallocating.
     pub fn copy_from(&mut self, o: &Self) {
-        self.x.clone_from(&o.x);
-        self.v.clone_from(&o.v);
-        self.rho.clone_from(&o.rho);
+        copy(&mut self.x, &o.x);
+        copy(&mut self.v, &o.v);
+        copy(&mut self.rho, &o.rho);
         self.mass = o.mass;
     }
 }
@@ -90,7 +105,7 @@ impl<const D: usize> Rates<D> {
     }
     /// Reorders by `perm`.
     pub fn permute(&mut self, perm: &[u32]) {
-        self.a = perm.iter().map(|&i| self.a[i as usize]).collect();
-        self.drho = perm.iter().map(|&i| self.drho[i as usize]).collect();
+        self.a = gather(&self.a, perm);
+        self.drho = gather(&self.drho, perm);
     }
 }

@@ -20,7 +20,7 @@ use crate::eos::EquationOfState;
 use crate::error::FluidError;
 use crate::integrator::Integrator;
 use crate::kernel::Kernel;
-use crate::neighbours::{CellList, Grid, NeighbourList};
+use crate::neighbours::{fill_rows, CellList, Grid, NeighbourList};
 use crate::particles::{Particles, Rates};
 use crate::tank::Tank;
 use crate::viscosity::Viscosity;
@@ -102,6 +102,41 @@ pub struct Counters {
     pub rebuilds: u64,
 }
 
+/// How the fluid-fluid terms of a force evaluation are evaluated. Both give the same
+/// bits (checked by the tests): they add the same numbers in the same order.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PairMode {
+    /// Each particle gathers over its whole neighbour list, so every pair is evaluated
+    /// twice, once from each side. No per-pair storage.
+    #[default]
+    Gather,
+    /// Each unordered pair is evaluated once, in parallel, into a per-pair buffer (both
+    /// particles' terms); each particle then adds its terms in its neighbour-list order.
+    /// The separation, kernel gradient and pressure term are computed once per pair;
+    /// costs `(3 D + 2) x 8` bytes per pair within the list radius and 4 bytes per list
+    /// entry.
+    PairsOnce,
+}
+
+/// The terms of one fluid-fluid pair (i < j) for both particles: `p` the pressure term
+/// of i (j's is `-p`); `d[s]`, `v[s]` the continuity-plus-diffusion and viscous terms of
+/// i (s = 0) and j (s = 1).
+#[derive(Clone, Copy, Debug)]
+struct PairTerms<const D: usize> {
+    p: SVector<f64, D>,
+    v: [SVector<f64, D>; 2],
+    d: [f64; 2],
+}
+
+impl<const D: usize> Default for PairTerms<D> {
+    fn default() -> Self {
+        Self { p: SVector::zeros(), v: [SVector::zeros(); 2], d: [0.0; 2] }
+    }
+}
+
+/// The sign of the pressure term of the pair's first (0) and second (1) particle.
+const SIDE_SIGN: [f64; 2] = [1.0, -1.0];
+
 /// The physics parts and everything a force evaluation needs besides the particles.
 struct Ctx<const D: usize, K, E, Dd, V, W> {
     kernel: K,
@@ -114,8 +149,21 @@ struct Ctx<const D: usize, K, E, Dd, V, W> {
     walls_vol: Vec<f64>,
     wall_state: Vec<WallState<D>>,
     p: Vec<f64>,
+    /// Volumes m/rho of the fluid particles, per evaluation.
+    vol: Vec<f64>,
+    /// Body force per unit mass at each fluid particle, per evaluation.
+    body: Vec<SVector<f64, D>>,
     qpart: Vec<f64>,
     ff: NeighbourList,
+    /// How the fluid-fluid terms are evaluated.
+    mode: PairMode,
+    /// [`PairMode::PairsOnce`]: the entries j > i of each row of `ff`, in its order.
+    half: NeighbourList,
+    /// For each entry of `ff`: 2 x its pair's index in `half` + the side (0: i < j), or
+    /// `u32::MAX` if the reverse entry is missing.
+    pair_slot: Vec<u32>,
+    /// The terms of each pair of `half`.
+    pair_terms: Vec<PairTerms<D>>,
     fw: NeighbourList,
     wf: NeighbourList,
     kin: Kinematics,
@@ -173,6 +221,39 @@ fn body<const D: usize>(g: &SVector<f64, D>, k: &[f64; 3], r: &SVector<f64, D>, 
 }
 
 impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, V: Viscosity<D>, W: WallBoundary<D>> Ctx<D, K, E, Dd, V, W> {
+    /// The half list, its row blocks and each entry's pair slot for
+    /// [`PairMode::PairsOnce`] (emptied for [`PairMode::Gather`]), from `ff`.
+    fn build_pairs(&mut self) {
+        if self.mode != PairMode::PairsOnce {
+            self.half = NeighbourList::default();
+            self.pair_slot = Vec::new();
+            self.pair_terms = Vec::new();
+            return;
+        }
+        let ff = &self.ff;
+        self.half = ff.filter_rows(|i, j| j as usize > i);
+        let half = &self.half;
+        let mut slot = vec![0u32; ff.len()];
+        fill_rows(&ff.offset, &mut slot, |i, out| {
+            let mut next = half.offset[i];
+            for (o, &j) in out.iter_mut().zip(ff.of(i)) {
+                let j = j as usize;
+                *o = if j > i {
+                    next += 1;
+                    2 * (next - 1)
+                } else {
+                    match half.of(j).iter().position(|&ii| ii as usize == i) {
+                        Some(pos) => 2 * (half.offset[j] + pos as u32) + 1,
+                        None => u32::MAX,
+                    }
+                };
+            }
+        });
+        self.pair_slot = slot;
+        self.pair_terms.clear();
+        self.pair_terms.resize(half.len(), PairTerms::default());
+    }
+
     fn evaluate(&mut self, fl: &Particles<D>, rates: &mut Rates<D>, t: f64) -> Result<(), FluidError> {
         let kin = self.kin.at(t);
         let mut g = g_tank::<D>(self.set.gravity, kin[0]);
@@ -187,8 +268,13 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         let (x, v, rho) = (fl.x(), fl.v(), fl.rho());
         let m = fl.mass();
         let eos = &self.eos;
-        self.p.par_iter_mut().with_min_len(1024).zip(rho.par_iter()).for_each(|(p, &r)| *p = eos.pressure(r));
-        let p = &self.p;
+        // Per particle once: pressure, volume m/rho and body force (the pair loops read them).
+        (self.p.par_iter_mut(), self.vol.par_iter_mut(), self.body.par_iter_mut()).into_par_iter().with_min_len(1024).enumerate().for_each(|(i, (pi, vi, bi))| {
+            *pi = eos.pressure(rho[i]);
+            *vi = m / rho[i];
+            *bi = body(&g, &kin, &x[i], &v[i]);
+        });
+        let (p, vol, bodies) = (&self.p, &self.vol, &self.body);
         let kernel = &self.kernel;
         let (wall_bc, walls_x, wf) = (&self.wall_bc, &self.walls_x, &self.wf);
         let rho0 = eos.rho0();
@@ -215,26 +301,90 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         let (diff, visc) = (&self.diffusion, &self.viscosity);
         let [lam_d, lam_m] = self.set.depth_friction;
         let friction = lam_d != 0.0 || lam_m != 0.0;
-        (rates.a.par_iter_mut(), rates.drho.par_iter_mut(), self.qpart.par_iter_mut()).into_par_iter().with_min_len(128).enumerate().for_each(
-            |(i, (ai, di, qi))| {
-                let (xi, vi, ri, pi) = (x[i], v[i], rho[i], p[i]);
-                let bi = body(&g, &kin, &xi, &vi);
-                let mut a = SVector::<f64, D>::zeros();
-                let mut d = 0.0;
-                for &j in ff.of(i) {
+        // The terms of neighbour j on particle i, exactly as particle i's gather has always
+        // computed them: the pressure part (subtracted), the continuity plus diffusion
+        // part and the viscous part (added); `None` beyond the support.
+        let pair = |i: usize, j: usize| -> Option<(SVector<f64, D>, f64, SVector<f64, D>)> {
+            let r = image(x[i] - x[j], per);
+            let r2 = r.norm_squared();
+            if r2 >= s2 {
+                return None;
+            }
+            let f = kernel.grad_factor(r2.sqrt());
+            let (ri, rj) = (rho[i], rho[j]);
+            let vij = v[i] - v[j];
+            let pr = r * (m * (p[i] + p[j]) / (ri * rj) * f);
+            let d = m * f * vij.dot(&r) + diff.term(ri, rj, vol[j], &r, f, &bodies[i]);
+            Some((pr, d, visc.accel(&vij, &r, r2, f, ri, rj, vol[j])))
+        };
+        let pairs_once = self.mode == PairMode::PairsOnce;
+        if pairs_once {
+            // Each unordered pair once (i < j, from i's side), both particles' terms: the
+            // shared separation, kernel gradient and pressure part once, the one-sided
+            // viscous and diffusive parts for each side with exactly the arguments of that
+            // side's own gather (the separation seen from j is -r to the bit, as are the
+            // velocity difference and the minimum image), so the gather below adds the
+            // same numbers in the same order as the one-sided evaluation does.
+            let half = &self.half;
+            fill_rows(&half.offset, &mut self.pair_terms, |i, out| {
+                let (xi, vi, ri, pi, voli) = (x[i], v[i], rho[i], p[i], vol[i]);
+                for (t, &j) in out.iter_mut().zip(half.of(i)) {
                     let j = j as usize;
                     let r = image(xi - x[j], per);
                     let r2 = r.norm_squared();
                     if r2 >= s2 {
+                        // Adding zeros leaves every sum's bits unchanged (no sum is -0).
+                        *t = PairTerms::default();
                         continue;
                     }
                     let f = kernel.grad_factor(r2.sqrt());
-                    let rj = rho[j];
-                    let volj = m / rj;
+                    let (rj, volj) = (rho[j], vol[j]);
                     let vij = vi - v[j];
-                    a -= r * (m * (pi + p[j]) / (ri * rj) * f);
-                    d += m * f * vij.dot(&r) + diff.term(ri, rj, volj, &r, f, &bi);
-                    a += visc.accel(&vij, &r, r2, f, ri, rj, volj);
+                    t.p = r * (m * (pi + p[j]) / (ri * rj) * f);
+                    t.d[0] = m * f * vij.dot(&r) + diff.term(ri, rj, volj, &r, f, &bodies[i]);
+                    t.v[0] = visc.accel(&vij, &r, r2, f, ri, rj, volj);
+                    let (rn, vji) = (-r, -vij);
+                    t.d[1] = m * f * vji.dot(&rn) + diff.term(rj, ri, voli, &rn, f, &bodies[j]);
+                    t.v[1] = visc.accel(&vji, &rn, r2, f, rj, ri, voli);
+                }
+            });
+        }
+        let (terms, slot) = (&self.pair_terms, &self.pair_slot);
+        (rates.a.par_iter_mut(), rates.drho.par_iter_mut(), self.qpart.par_iter_mut()).into_par_iter().with_min_len(128).enumerate().for_each(
+            |(i, (ai, di, qi))| {
+                let (xi, vi, ri, pi) = (x[i], v[i], rho[i], p[i]);
+                let bi = bodies[i];
+                let mut a = SVector::<f64, D>::zeros();
+                let mut d = 0.0;
+                if pairs_once {
+                    let (k0, k1) = (ff.offset[i] as usize, ff.offset[i + 1] as usize);
+                    for (k, &j) in (k0..k1).zip(&ff.index[k0..k1]) {
+                        let s = slot[k];
+                        if s == u32::MAX {
+                            // The reverse entry is missing (a periodic pair at the list's
+                            // edge, beyond the support): the one-sided terms.
+                            if let Some((pr, dd, vv)) = pair(i, j as usize) {
+                                a -= pr;
+                                d += dd;
+                                a += vv;
+                            }
+                            continue;
+                        }
+                        let t = &terms[(s >> 1) as usize];
+                        let side = (s & 1) as usize;
+                        // From j's side the pressure part is -p: a - (-p) is a + p exactly.
+                        a -= t.p * SIDE_SIGN[side];
+                        d += t.d[side];
+                        a += t.v[side];
+                    }
+                } else {
+                    for &j in ff.of(i) {
+                        if let Some((pr, dd, vv)) = pair(i, j as usize) {
+                            a -= pr;
+                            d += dd;
+                            a += vv;
+                        }
+                    }
                 }
                 let mut q = 0.0;
                 for &w in fw.of(i) {
@@ -380,8 +530,14 @@ where
             walls_vol,
             wall_state: vec![WallState::default(); nw],
             p: vec![0.0; n],
+            vol: vec![0.0; n],
+            body: vec![SVector::zeros(); n],
             qpart: vec![0.0; n],
             ff: NeighbourList::default(),
+            mode: PairMode::default(),
+            half: NeighbourList::default(),
+            pair_slot: Vec::new(),
+            pair_terms: Vec::new(),
             fw: NeighbourList::default(),
             wf: NeighbourList::default(),
             kin,
@@ -427,6 +583,35 @@ where
         self.ctx.ff = NeighbourList::build(&self.grid, &cells, xb, xb, reach, true, per);
         self.ctx.fw = NeighbourList::build(&self.grid, &self.wall_cells, &self.ctx.walls_x, xb, reach, false, per);
         self.ctx.wf = NeighbourList::build(&self.grid, &cells, xb, &self.ctx.walls_x, reach, false, per);
+        self.ctx.build_pairs();
+        Ok(())
+    }
+
+    /// Sets the oscillating body force along x from now on, `[F, omega]`: `F cos(omega t)`
+    /// [m/s^2] (see [`Settings::body_oscillation`]). A tank swayed along x as
+    /// `A (1 - cos(omega t))` is `F = -A omega^2` in its frame. The rates of the current
+    /// state are re-evaluated with it.
+    pub fn set_body_oscillation(&mut self, f: [f64; 2]) -> Result<(), FluidError> {
+        if !(f[0].is_finite() && f[1].is_finite()) {
+            return Err(FluidError::BadInput { name: "body_oscillation", value: if f[0].is_finite() { f[1] } else { f[0] } });
+        }
+        self.ctx.set.body_oscillation = f;
+        self.initialize(self.t)
+    }
+
+    /// How the fluid-fluid terms are evaluated (the results are the same bits).
+    pub fn pair_mode(&self) -> PairMode {
+        self.ctx.mode
+    }
+
+    /// Chooses how the fluid-fluid terms are evaluated; the results do not change (to
+    /// the bit), only the speed and the memory held.
+    pub fn set_pair_mode(&mut self, mode: PairMode) -> Result<(), FluidError> {
+        if mode != self.ctx.mode {
+            self.ctx.mode = mode;
+            self.ctx.build_pairs();
+            // The rates of the current state stay those of the last evaluation: same bits.
+        }
         Ok(())
     }
 
@@ -461,8 +646,9 @@ where
     /// The stability limit of the time step now, and which limit binds.
     pub fn time_step_limit(&self) -> (f64, &'static str) {
         let h = self.ctx.kernel.h();
-        let vmax = self.fluid.v().iter().map(|v| v.norm_squared()).fold(0.0, f64::max).sqrt();
-        let amax = self.rates.a.iter().map(|a| a.norm_squared()).fold(0.0, f64::max).sqrt();
+        // Maxima are exact whatever the order: the same on any number of threads.
+        let vmax = self.fluid.v().par_iter().with_min_len(2048).map(|v| v.norm_squared()).reduce(|| 0.0, f64::max).sqrt();
+        let amax = self.rates.a.par_iter().with_min_len(2048).map(|a| a.norm_squared()).reduce(|| 0.0, f64::max).sqrt();
         let mut best = (self.ctx.set.cfl * h / (self.ctx.eos.c0() + vmax), "acoustic CFL");
         let nu = self.ctx.viscosity.nu_for_time_step();
         if nu > 0.0 {
@@ -483,7 +669,7 @@ where
     /// One time step of size `dt` (after checking the neighbour lists).
     fn step(&mut self, dt: f64) -> Result<(), FluidError> {
         let half_skin2 = (0.5 * self.ctx.set.skin).powi(2);
-        let moved = self.fluid.x().iter().zip(&self.x_build).any(|(a, b)| (a - b).norm_squared() > half_skin2);
+        let moved = self.fluid.x().par_iter().with_min_len(2048).zip(self.x_build.par_iter()).any(|(a, b)| (a - b).norm_squared() > half_skin2);
         if moved {
             self.rebuild(true)?;
         }
@@ -522,7 +708,18 @@ where
     fn check(&self) -> Result<(), FluidError> {
         let tank = &self.ctx.set.tank;
         let tol = 0.5 * self.ctx.kernel.support();
-        for (i, ((x, v), r)) in self.fluid.x().iter().zip(self.fluid.v()).zip(self.fluid.rho()).enumerate() {
+        let (depth, reach) = (self.ctx.set.depth, self.ctx.set.reach);
+        let (xs, vs, rs) = (self.fluid.x(), self.fluid.v(), self.fluid.rho());
+        // The first particle (by index) that fails a check, found in parallel; the serial
+        // loop below then reports it (and only it) as before.
+        let bad = (xs.par_iter(), vs.par_iter(), rs.par_iter()).into_par_iter().with_min_len(2048).position_first(|(x, v, r)| {
+            !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && r.is_finite())
+                || !tank.contains(x[0], x[1], tol)
+                || (D == 3 && x[D - 1].abs() > 0.5 * depth + tol)
+                || x[1] > tank.bottom + reach
+        });
+        let first = bad.unwrap_or(xs.len());
+        for (i, ((x, v), r)) in xs.iter().zip(vs).zip(rs).enumerate().skip(first) {
             if !(x[0].is_finite() && x[1].is_finite()) {
                 return Err(FluidError::NonFinite { time: self.t, quantity: "position", index: i });
             }
@@ -639,18 +836,21 @@ where
         &self.ctx.walls_vol
     }
     /// Bytes held by the solver's arrays (particles, rates, the integrator's copy,
-    /// pressures, neighbour lists, wall particles and their states), by capacity.
+    /// pressures, volumes and body forces, neighbour lists, wall particles and their
+    /// states, and with [`PairMode::PairsOnce`] the half list, the entries' pair slots
+    /// and the per-pair terms), by capacity.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         let v = size_of::<SVector<f64, D>>();
         let n = self.fluid.len();
         // x, v, rho in the particles and in the integrator's scratch; a, drho; x_build;
         // pressure and the per-particle moment.
-        let fluid = 2 * n * (2 * v + 8) + n * (v + 8) + self.x_build.capacity() * v + (self.ctx.p.capacity() + self.ctx.qpart.capacity()) * 8;
-        let lists = [&self.ctx.ff, &self.ctx.fw, &self.ctx.wf].iter().map(|l| (l.offset.capacity() + l.index.capacity()) * 4).sum::<usize>();
+        let fluid = 2 * n * (2 * v + 8) + n * (v + 8) + self.x_build.capacity() * v + (self.ctx.p.capacity() + self.ctx.qpart.capacity() + self.ctx.vol.capacity()) * 8 + self.ctx.body.capacity() * v;
+        let lists = [&self.ctx.ff, &self.ctx.fw, &self.ctx.wf, &self.ctx.half].iter().map(|l| (l.offset.capacity() + l.index.capacity()) * 4).sum::<usize>();
+        let pairs = self.ctx.pair_slot.capacity() * 4 + self.ctx.pair_terms.capacity() * size_of::<PairTerms<D>>();
         let walls = self.ctx.walls_x.capacity() * v + self.ctx.walls_vol.capacity() * 8 + self.ctx.wall_state.capacity() * size_of::<WallState<D>>();
         let cells = (self.wall_cells.start.capacity() + self.wall_cells.cells.capacity()) * 4;
-        fluid + lists + walls + cells
+        fluid + lists + pairs + walls + cells
     }
     /// Wall particle states of the last evaluation.
     pub fn wall_states(&self) -> &[WallState<D>] {

@@ -1,6 +1,6 @@
 //! Verification of the solver against exact figures (run coarse, in release).
 
-use slosh_fluid::{Kinematics, SphConfig};
+use slosh_fluid::{Kinematics, PairMode, SphConfig};
 
 /// Hydrostatic tank at rest (SPHERIC tank, 92 mm of water, level), `across` particles
 /// across the depth, after a damped settling of `duration` seconds (`Solver::settle`).
@@ -139,21 +139,28 @@ fn hydrostatic_tank_at_rest() {
     assert!((stress[0] / exact - 1.0).abs() < 0.01, "middle load {} Pa vs rho g h = {exact} Pa", stress[0]);
 }
 
-/// One and two rayon threads give bit-identical states.
+/// One and two rayon threads give bit-identical states, and so does each pair evaluated
+/// once ([`PairMode::PairsOnce`]) on 1 and 2 threads.
 #[test]
 fn one_and_two_threads_are_bit_identical() {
     let cfg = SphConfig { dx: 0.092 / 8.0, phi_fill: 0.1, ..Default::default() };
-    let run = |threads: usize| {
+    let run = |threads: usize, mode: PairMode| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut s = cfg.build(Kinematics { t0: 0.0, value: [0.1, 0.2, -0.5], slope: [0.2, -0.5, 0.0] }).unwrap();
+            s.set_pair_mode(mode).unwrap();
             s.advance_to(0.3).unwrap();
             s
         })
     };
-    let (a, b) = (run(1), run(2));
+    let (a, b) = (run(1, PairMode::Gather), run(2, PairMode::Gather));
+    let pairs = [run(1, PairMode::PairsOnce), run(2, PairMode::PairsOnce)];
     assert!(a.counters().steps > 100 && a.counters().rebuilds > 1, "{:?}", a.counters());
     assert_eq!(a.save().to_bytes(), b.save().to_bytes());
+    for c in &pairs {
+        assert_eq!(a.save().to_bytes(), c.save().to_bytes(), "each pair once gives the gather's bits");
+        assert_eq!(a.moment().to_bits(), c.moment().to_bits());
+    }
     assert_eq!(a.moment().to_bits(), b.moment().to_bits());
     assert!(a.max_speed() > 0.01, "the liquid must be moving");
 }
