@@ -8,11 +8,20 @@
 //! tank as a box with real front and back walls 62 mm apart, the wall particles kept up
 //! to 0.3 m above the bottom (`wall_reach`), and state the solver's own memory per fluid
 //! particle (its arrays by capacity, wall particles and neighbour lists included).
+//!
+//! The released rows barely move the liquid, so their neighbour lists are almost never
+//! rebuilt. The driven rows ([`run_driven`]) time a flow that keeps moving: the tank
+//! swayed sinusoidally along x, amplitude 0.02 m at T = 1.919 s (near the first mode),
+//! as other codes were timed, in 2D (the comparison configuration) and 3D (8 across).
+//! The sway is started from rest and run for a warm-up time first; then the same steps
+//! from the same state are timed on 1 and 2 threads in turn, several times in one
+//! process, for each way of evaluating the pairs ([`PairMode`]). Every timed run of a
+//! row must end in the same state to the bit (checked, and reported).
 
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use slosh_fluid::{Kinematics, SphConfig};
+use slosh_fluid::{Kinematics, PairMode, SphConfig, TankSphD};
 
 /// Peak resident memory of this process [MiB], from /proc/self/status.
 fn peak_memory_mib() -> Option<f64> {
@@ -161,6 +170,256 @@ pub fn run(seconds: f64, quick: bool, dimension: Option<usize>) -> Result<Vec<Be
             r.peak_memory_mib.unwrap_or(f64::NAN)
         );
         rows.push(r);
+    }
+    Ok(rows)
+}
+
+/// The sway of the driven rows: amplitude \[m\] and period \[s\].
+pub const SWAY: (f64, f64) = (0.02, 1.919);
+
+/// One driven-flow row: one configuration and one [`PairMode`], timed on 1 and 2 threads.
+#[derive(Debug, serde::Serialize)]
+pub struct DrivenRow {
+    /// Label.
+    pub label: String,
+    /// Dimension (2 or 3).
+    pub dimension: usize,
+    /// Spacing \[m\].
+    pub dx: f64,
+    /// Smoothing length over spacing.
+    pub h_over_dx: f64,
+    /// How the pairs were evaluated: `gather` or `pairs_once`.
+    pub mode: String,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Wall particles.
+    pub wall_particles: usize,
+    /// Physical time swayed before the timing \[s\].
+    pub warm_up: f64,
+    /// Steps per timed run (the same steps for every run).
+    pub steps: usize,
+    /// Timed runs per thread count (alternating 1 and 2 threads).
+    pub repeats: usize,
+    /// Neighbour-list rebuilds per step over the timed steps.
+    pub rebuilds_per_step: f64,
+    /// Median wall time per step on 1 thread \[ms\].
+    pub ms_per_step_1: f64,
+    /// Median wall time per step on 2 threads \[ms\].
+    pub ms_per_step_2: f64,
+    /// Fluid particle-steps per second on 1 thread \[millions\].
+    pub mps_1: f64,
+    /// Fluid particle-steps per second on 2 threads \[millions\].
+    pub mps_2: f64,
+    /// Median over the repeats of `t_1 / (2 t_2)`, each pair of runs back to back.
+    pub efficiency_2: f64,
+    /// The solver's arrays per fluid particle \[bytes\].
+    pub bytes_per_particle: f64,
+    /// Median CPU time per step of the whole process on 1 thread \[ms\] (user + system,
+    /// /proc/self/stat): the work, which a loaded machine inflates less than the wall time.
+    pub cpu_ms_per_step_1: f64,
+    /// The same on 2 threads (both threads' CPU time, idle spinning included).
+    pub cpu_ms_per_step_2: f64,
+    /// Whether every timed run ended in the same state, to the bit.
+    pub identical: bool,
+    /// FNV-1a hash of the end state's bytes ([`slosh_fluid::SolverState::to_bytes`]),
+    /// in hex: the rows of the two pair modes of one configuration must agree.
+    pub state_hash: String,
+    /// The load average (1 min) of the machine when the row was timed, if known.
+    pub load_average: Option<f64>,
+}
+
+/// CPU time of this process so far (user + system, all threads) \[s\], from
+/// /proc/self/stat (clock ticks of 1/100 s).
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
+    // The fields after the command name (which is in parentheses): utime and stime are
+    // the 14th and 15th fields of the line.
+    let rest = s.rsplit_once(')').map(|r| r.1).unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |k: usize| f.get(k).and_then(|x| x.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (tick(11) + tick(12)) / 100.0
+}
+
+/// The 1-minute load average, from /proc/loadavg.
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Times one driven configuration: the sway from rest for `warm_up` seconds (2
+/// threads), then, from that state, `steps` steps (at least 20; by default as many as
+/// one thread takes in `seconds`) on 1 and 2 threads in turn, `repeats` times each.
+fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up: f64, seconds: f64, steps: Option<usize>, repeats: usize) -> Result<DrivenRow> {
+    let (amp, period) = SWAY;
+    let omega = 2.0 * std::f64::consts::PI / period;
+    let sway = [-amp * omega * omega, omega];
+    let kin = Kinematics::held(0.0, 0.0, 0.0, 0.0);
+    macro_rules! row {
+        ($build:expr) => {{
+            let build = || -> Result<_> {
+                let mut s = $build.context("bench set-up")?;
+                s.set_pair_mode(mode)?;
+                s.set_body_oscillation(sway)?;
+                Ok(s)
+            };
+            let pools = [rayon::ThreadPoolBuilder::new().num_threads(1).build()?, rayon::ThreadPoolBuilder::new().num_threads(2).build()?];
+            let mut s = pools[1].install(|| -> Result<_> {
+                let mut s = build()?;
+                s.advance_to(warm_up)?;
+                Ok(s)
+            })?;
+            let start = s.save();
+            let mut n = steps.unwrap_or(0).max(20);
+            if steps.is_none() {
+                // As many steps as one thread takes in `seconds` (a first, untimed run).
+                let t0 = Instant::now();
+                let mut k = 0;
+                pools[0].install(|| -> Result<()> {
+                    while t0.elapsed().as_secs_f64() < seconds || k < 20 {
+                        s.run_steps(10)?;
+                        k += 10;
+                    }
+                    Ok(())
+                })?;
+                n = k;
+            }
+            let mut times = [Vec::new(), Vec::new()];
+            let mut cpu = [Vec::new(), Vec::new()];
+            let mut ends: Vec<Vec<u8>> = Vec::new();
+            let mut rebuilds = 0;
+            for _ in 0..repeats.max(1) {
+                for (k, pool) in pools.iter().enumerate() {
+                    s.restore(&start)?;
+                    let r0 = s.counters().rebuilds;
+                    let (t0, c0) = (Instant::now(), cpu_seconds());
+                    pool.install(|| s.run_steps(n))?;
+                    times[k].push(t0.elapsed().as_secs_f64() / n as f64);
+                    cpu[k].push((cpu_seconds() - c0) / n as f64);
+                    rebuilds = s.counters().rebuilds - r0;
+                    ends.push(s.save().to_bytes());
+                }
+            }
+            let identical = ends.windows(2).all(|w| w[0] == w[1]);
+            let state_hash = format!("{:016x}", ends[0].iter().fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3)));
+            let mut eff: Vec<f64> = times[0].iter().zip(&times[1]).map(|(a, b)| a / (2.0 * b)).collect();
+            let (t1, t2) = (median(&mut times[0]), median(&mut times[1]));
+            let nf = s.particles().len() as f64;
+            Ok(DrivenRow {
+                label: label.into(),
+                dimension: dim,
+                dx: cfg.dx,
+                h_over_dx: cfg.h_over_dx,
+                mode: match mode {
+                    PairMode::Gather => "gather",
+                    PairMode::PairsOnce => "pairs_once",
+                }
+                .into(),
+                fluid_particles: s.particles().len(),
+                wall_particles: s.wall_positions().len(),
+                warm_up,
+                steps: n,
+                repeats: repeats.max(1),
+                rebuilds_per_step: rebuilds as f64 / n as f64,
+                ms_per_step_1: t1 * 1e3,
+                ms_per_step_2: t2 * 1e3,
+                mps_1: nf / t1 / 1e6,
+                mps_2: nf / t2 / 1e6,
+                efficiency_2: median(&mut eff),
+                bytes_per_particle: s.memory_bytes() as f64 / nf,
+                cpu_ms_per_step_1: median(&mut cpu[0]) * 1e3,
+                cpu_ms_per_step_2: median(&mut cpu[1]) * 1e3,
+                identical,
+                state_hash,
+                load_average: load_average(),
+            })
+        }};
+    }
+    if dim == 3 {
+        let b: Result<TankSphD<3>, _> = cfg.build_3d(kin, Some(0.3));
+        row!(b)
+    } else {
+        row!(cfg.build(kin))
+    }
+}
+
+/// What [`run_driven`] times.
+#[derive(Clone, Debug)]
+pub struct DrivenOptions {
+    /// Physical time swayed before the timing \[s\].
+    pub warm_up: f64,
+    /// Seconds of one untimed 1-thread run that sets the number of steps.
+    pub seconds: f64,
+    /// A fixed number of timed steps instead.
+    pub steps: Option<usize>,
+    /// Timed runs per thread count.
+    pub repeats: usize,
+    /// Only the rows of this dimension.
+    pub dimension: Option<usize>,
+    /// Spacing of the 2D row \[m\] (the comparison's 3 mm by default).
+    pub dx_2d: f64,
+    /// Spacing of the 3D row \[m\] (8 particles across the 92 mm fill by default).
+    pub dx_3d: f64,
+}
+
+impl Default for DrivenOptions {
+    fn default() -> Self {
+        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: 0.092 / 8.0 }
+    }
+}
+
+/// Runs the driven rows (both pair modes per configuration), prints them (markdown)
+/// and returns them.
+pub fn run_driven(o: &DrivenOptions) -> Result<Vec<DrivenRow>> {
+    let h = SphConfig::default().h_over_dx;
+    let mut configs = vec![
+        ("2D comparison, h = 1.3 dx", SphConfig { dx: o.dx_2d, h_over_dx: 1.3, ..Default::default() }, 2),
+        ("3D (8 across)", SphConfig { dx: o.dx_3d, h_over_dx: h, ..Default::default() }, 3),
+    ];
+    if let Some(d) = o.dimension {
+        configs.retain(|c| c.2 == d);
+    }
+    println!(
+        "Driven: the tank swayed along x, {} m at T = {} s, from rest; timed after {} s (median of {} alternating runs per thread count, the same steps from the same state).",
+        SWAY.0, SWAY.1, o.warm_up, o.repeats
+    );
+    println!("| case | D | h/dx | dx (mm) | pairs | fluid | walls | steps | rebuilds/step | ms/step 1 thr | ms/step 2 thr | M particle-steps/s 1 thr | 2 thr | efficiency 2 thr | CPU ms/step 1 thr | 2 thr | bytes/particle | same bits | load |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    for (label, cfg, dim) in configs {
+        for mode in [PairMode::Gather, PairMode::PairsOnce] {
+            let r = driven_one(label, &cfg, dim, mode, o.warm_up, o.seconds, o.steps, o.repeats)?;
+            println!(
+                "| {} | {dim} | {} | {:.3} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0}% | {:.3} | {:.3} | {:.0} | {} | {:.1} |",
+                r.label,
+                r.h_over_dx,
+                r.dx * 1e3,
+                r.mode,
+                r.fluid_particles,
+                r.wall_particles,
+                r.steps,
+                r.rebuilds_per_step,
+                r.ms_per_step_1,
+                r.ms_per_step_2,
+                r.mps_1,
+                r.mps_2,
+                100.0 * r.efficiency_2,
+                r.cpu_ms_per_step_1,
+                r.cpu_ms_per_step_2,
+                r.bytes_per_particle,
+                if r.identical { "yes" } else { "NO" },
+                r.load_average.unwrap_or(f64::NAN)
+            );
+            rows.push(r);
+        }
     }
     Ok(rows)
 }

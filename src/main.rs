@@ -192,6 +192,24 @@ enum Command {
         /// Also write the table as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Which rows: `released` (the liquid released from a 2 deg tilt, per
+        /// resolution), `driven` (the swayed tank, both pair modes) or `all`.
+        #[arg(long, default_value = "all")]
+        rows: String,
+        /// Driven rows: physical time swayed from rest before the timing [s].
+        #[arg(long, default_value_t = 0.2)]
+        warm_up: f64,
+        /// Driven rows: timed runs per thread count (their median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Driven rows: a fixed number of timed steps (default: as many as one thread
+        /// takes in `--seconds`).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Driven rows: spacing of the 2D row and of the 3D row [m] (default 0.003 and
+        /// 0.092/8), for a short check.
+        #[arg(long, num_args = 2, value_names = ["DX_2D", "DX_3D"])]
+        driven_dx: Option<Vec<f64>>,
     },
     /// The liquid's moment and the roll's energy budget per time window, for the
     /// case's measured roll (moment inferred through its roll model) and for runs:
@@ -403,10 +421,26 @@ fn real_main() -> Result<bool> {
             println!("outputs in {}", out.display());
             Ok(true)
         }
-        Command::Bench { seconds, quick, json, dimension } => {
-            let rows = bench::run(seconds, quick, dimension)?;
+        Command::Bench { seconds, quick, json, dimension, rows, warm_up, repeats, steps, driven_dx } => {
+            let (released, driven) = match rows.as_str() {
+                "all" => (true, true),
+                "released" => (true, false),
+                "driven" => (false, true),
+                other => anyhow::bail!("`--rows {other}`: expected released, driven or all"),
+            };
+            let rel = if released { bench::run(seconds, quick, dimension)? } else { Vec::new() };
+            let drv = if driven {
+                let mut o = bench::DrivenOptions { warm_up, seconds, steps, repeats, dimension, ..Default::default() };
+                if let Some(d) = driven_dx {
+                    (o.dx_2d, o.dx_3d) = (d[0], d[1]);
+                }
+                println!();
+                bench::run_driven(&o)?
+            } else {
+                Vec::new()
+            };
             if let Some(p) = json {
-                std::fs::write(&p, serde_json::to_string_pretty(&rows)?)?;
+                std::fs::write(&p, serde_json::to_string_pretty(&serde_json::json!({ "released": rel, "driven": drv }))?)?;
             }
             Ok(true)
         }

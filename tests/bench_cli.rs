@@ -1,0 +1,43 @@
+//! `slosh bench --rows driven`, coarse and short: the driven rows' 1- and 2-thread runs
+//! and both pair modes end in the same state to the bit, and the rows carry what the
+//! table states (not the timings, which depend on the machine).
+
+use std::process::Command;
+
+#[test]
+fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
+    let dir = std::env::temp_dir().join(format!("slosh_bench_cli_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("bench.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(["bench", "--rows", "driven", "--warm-up", "0.02", "--steps", "20", "--repeats", "1", "--driven-dx", "0.0092", "0.0115", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(t["released"].as_array().unwrap().len(), 0);
+    let rows = t["driven"].as_array().unwrap();
+    assert_eq!(rows.len(), 4, "2D and 3D, each in both pair modes");
+    for r in rows {
+        assert_eq!(r["identical"], true, "1 and 2 threads must end in the same state: {r}");
+        assert_eq!(r["steps"], 20);
+        assert!(r["fluid_particles"].as_u64().unwrap() > 500 && r["wall_particles"].as_u64().unwrap() > 0, "{r}");
+        let rb = r["rebuilds_per_step"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&rb), "{r}");
+        assert!(r["ms_per_step_1"].as_f64().unwrap() > 0.0 && r["efficiency_2"].as_f64().unwrap() > 0.0, "{r}");
+    }
+    for pair in rows.chunks(2) {
+        let (g, p) = (&pair[0], &pair[1]);
+        assert_eq!((g["mode"].as_str(), p["mode"].as_str()), (Some("gather"), Some("pairs_once")));
+        assert_eq!(g["dimension"], p["dimension"]);
+        assert_eq!(g["state_hash"], p["state_hash"], "each pair once must give the gather's bits");
+        // The per-pair buffer costs memory.
+        assert!(p["bytes_per_particle"].as_f64().unwrap() > g["bytes_per_particle"].as_f64().unwrap());
+    }
+    assert_eq!(rows[0]["dimension"], 2);
+    assert_eq!(rows[2]["dimension"], 3);
+    assert!(text.contains("| 2D comparison, h = 1.3 dx | 2 |") && text.contains("pairs_once"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
