@@ -12,7 +12,8 @@
 //! The released rows barely move the liquid, so their neighbour lists are almost never
 //! rebuilt. The driven rows ([`run_driven`]) time a flow that keeps moving: the tank
 //! swayed sinusoidally along x, amplitude 0.02 m at T = 1.919 s (near the first mode),
-//! as other codes were timed, in 2D (the comparison configuration) and 3D (8 across).
+//! as other codes were timed, in 2D (the comparison configuration) and 3D (8 across),
+//! and the 2D one again without a list skin, so that the lists are rebuilt every step.
 //! The sway is started from rest and run for a warm-up time first; then the same steps
 //! from the same state are timed on 1 and 2 threads in turn, several times in one
 //! process, for each way of evaluating the pairs ([`PairMode`]). Every timed run of a
@@ -383,6 +384,9 @@ pub fn run_driven(o: &DrivenOptions) -> Result<Vec<DrivenRow>> {
     let mut configs = vec![
         ("2D comparison, h = 1.3 dx", SphConfig { dx: o.dx_2d, h_over_dx: 1.3, ..Default::default() }, 2),
         ("3D (8 across)", SphConfig { dx: o.dx_3d, h_over_dx: h, ..Default::default() }, 3),
+        // No skin: the lists are rebuilt (and the particles re-sorted) every step, as codes
+        // without Verlet lists do; this row times the rebuild itself.
+        ("2D comparison, rebuilt every step (skin 0)", SphConfig { dx: o.dx_2d, h_over_dx: 1.3, skin_ratio: 0.0, ..Default::default() }, 2),
     ];
     if let Some(d) = o.dimension {
         configs.retain(|c| c.2 == d);

@@ -19,7 +19,7 @@ fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
     let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(t["released"].as_array().unwrap().len(), 0);
     let rows = t["driven"].as_array().unwrap();
-    assert_eq!(rows.len(), 4, "2D and 3D, each in both pair modes");
+    assert_eq!(rows.len(), 6, "2D, 3D and 2D without skin, each in both pair modes");
     for r in rows {
         assert_eq!(r["identical"], true, "1 and 2 threads must end in the same state: {r}");
         assert_eq!(r["steps"], 20);
@@ -38,6 +38,8 @@ fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
     }
     assert_eq!(rows[0]["dimension"], 2);
     assert_eq!(rows[2]["dimension"], 3);
+    // Without a skin every step rebuilds the lists.
+    assert_eq!(rows[4]["rebuilds_per_step"], 1.0, "{}", rows[4]);
     assert!(text.contains("| 2D comparison, h = 1.3 dx | 2 |") && text.contains("pairs_once"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }

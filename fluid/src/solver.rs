@@ -7,7 +7,9 @@
 //!
 //! One force evaluation: pressures from the equation of state; wall-particle states
 //! (Adami-type extrapolation) as a gather over the walls; then, as a gather over the
-//! fluid, momentum (pressure, viscosity), continuity and density diffusion. The
+//! fluid, momentum (pressure, viscosity), continuity and density diffusion; or, with
+//! [`PairMode::PairsOnce`], those fluid-fluid terms once per pair into a buffer that the
+//! gather then reads in the same order, for the same bits. The
 //! liquid's moment on the tank is the sum over fluid-wall pairs of `x_w x F_w`,
 //! `F_w` the force on the wall particle, summed per fluid particle in parallel and
 //! then over particles in index order, so results do not depend on the thread count.
@@ -221,7 +223,7 @@ fn body<const D: usize>(g: &SVector<f64, D>, k: &[f64; 3], r: &SVector<f64, D>, 
 }
 
 impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, V: Viscosity<D>, W: WallBoundary<D>> Ctx<D, K, E, Dd, V, W> {
-    /// The half list, its row blocks and each entry's pair slot for
+    /// The half list, each entry's pair slot and the pair buffer for
     /// [`PairMode::PairsOnce`] (emptied for [`PairMode::Gather`]), from `ff`.
     fn build_pairs(&mut self) {
         if self.mode != PairMode::PairsOnce {
