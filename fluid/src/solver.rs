@@ -380,12 +380,20 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                         a += t.v[side];
                     }
                 } else {
+                    // The same terms as `pair`, written out: the hot loop stays inlined.
                     for &j in ff.of(i) {
-                        if let Some((pr, dd, vv)) = pair(i, j as usize) {
-                            a -= pr;
-                            d += dd;
-                            a += vv;
+                        let j = j as usize;
+                        let r = image(xi - x[j], per);
+                        let r2 = r.norm_squared();
+                        if r2 >= s2 {
+                            continue;
                         }
+                        let f = kernel.grad_factor(r2.sqrt());
+                        let (rj, volj) = (rho[j], vol[j]);
+                        let vij = vi - v[j];
+                        a -= r * (m * (pi + p[j]) / (ri * rj) * f);
+                        d += m * f * vij.dot(&r) + diff.term(ri, rj, volj, &r, f, &bi);
+                        a += visc.accel(&vij, &r, r2, f, ri, rj, volj);
                     }
                 }
                 let mut q = 0.0;
