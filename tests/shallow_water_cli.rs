@@ -92,7 +92,8 @@ fn the_bench_rows_count_the_liquids_steps_and_evaluations() {
     let out = slosh(&["bench", "--shallow-water", "--sw-end-time", "0.5", "--seconds", "0", "--json", j.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&j);
-    assert_eq!(v["sph"].as_array().map(|a| a.len()), Some(0));
+    assert_eq!(v["released"].as_array().map(|a| a.len()), Some(0));
+    assert_eq!(v["driven"].as_array().map(|a| a.len()), Some(0));
     let rows = v["shallow_water"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     for (r, scheme) in rows.iter().zip(["ssp_rk3", "ssp_rk32"]) {
