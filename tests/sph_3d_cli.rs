@@ -77,14 +77,15 @@ fn three_d_cases_check_and_bad_ones_are_refused() {
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
     // `check` counts the 3D box's particles as the solver lays them (docs/results/sph_3d.md:
-    // 3120 fluid, 25584 wall particles with `wall_reach` 0.3 m) and prices a 3D step so.
+    // 3120 fluid, 40976 wall particles with every wall kept, the preset's) and prices a 3D
+    // step so.
     let mut a = vec!["check".to_string(), "cases/spheric9_water.json".into()];
     for s in preset_3d() {
         a.push(s);
     }
     let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(&a).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
-    assert!(text.contains("3120 fluid + 25584 wall"), "{text}");
+    assert!(text.contains("3120 fluid + 40976 wall"), "{text}");
     let wall = text.lines().find(|l| l.trim_start().starts_with("wall time:")).unwrap_or_else(|| panic!("{text}"));
     assert!(wall.contains(" h"), "a 31.5 s 3D run takes hours: {wall}");
     let e = bad(&["fluid.dimension=3"]);
