@@ -131,6 +131,16 @@ use crate::liquid::{Liquid, LiquidVariable, RollKinematics};
 
 /// Depth below which a cell counts as dry (its velocity is zero) \[m\].
 pub const DRY_DEPTH: f64 = 1e-6;
+
+/// A stage's dry cells (depth at most [`DRY_DEPTH`]): depth not below zero, no discharge.
+fn clean_dry(h: &mut [f64], q: &mut [f64]) {
+    for (hi, qi) in h.iter_mut().zip(q.iter_mut()) {
+        if *hi <= DRY_DEPTH {
+            *hi = hi.max(0.0);
+            *qi = 0.0;
+        }
+    }
+}
 /// Theta of the generalised minmod limiter (1 is minmod, 2 the monotonised central).
 const LIMITER_THETA: f64 = 1.3;
 /// The quadratic friction coefficient of the `turbulent` option.
@@ -700,6 +710,19 @@ impl ShallowWater {
         }
     }
 
+    /// A Runge-Kutta step's end: the new state's dry cells cleaned, the implicit friction
+    /// of the step's start rates over `dt`, the stage scratch `b` handed back.
+    fn end_step(&mut self, dt: f64, b: Vec<f64>) {
+        clean_dry(&mut self.h, &mut self.hu);
+        if self.params.friction != SwFriction::None {
+            for (qi, r) in self.hu.iter_mut().zip(&self.rates) {
+                *qi /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
+            }
+        }
+        self.stage = b;
+        self.state_changed();
+    }
+
     /// One SSP-RK3 step of `dt` from roll `kin(0)` to `kin(dt)`, then the implicit
     /// friction; the scratch must hold the rates of the current state under `kin(0)`
     /// (the friction rates are those of the step's start).
@@ -714,41 +737,23 @@ impl ShallowWater {
         let (h2, q2) = rest.split_at_mut(n);
         h0.copy_from_slice(&self.h);
         q0.copy_from_slice(&self.hu);
-        let clean = |h: &mut [f64], q: &mut [f64]| {
-            for i in 0..h.len() {
-                if h[i] <= DRY_DEPTH {
-                    h[i] = h[i].max(0.0);
-                    q[i] = 0.0;
-                }
-            }
-        };
         for i in 0..n {
             h1[i] = h0[i] + dt * self.s.rhs_h[i];
             q1[i] = q0[i] + dt * self.s.rhs_hu[i];
         }
-        clean(h1, q1);
+        clean_dry(h1, q1);
         self.evaluate(h1, q1, kin(dt));
         for i in 0..n {
             h2[i] = 0.75 * h0[i] + 0.25 * (h1[i] + dt * self.s.rhs_h[i]);
             q2[i] = 0.75 * q0[i] + 0.25 * (q1[i] + dt * self.s.rhs_hu[i]);
         }
-        clean(h2, q2);
+        clean_dry(h2, q2);
         self.evaluate(h2, q2, kin(0.5 * dt));
         for i in 0..n {
             self.h[i] = (h0[i] + 2.0 * (h2[i] + dt * self.s.rhs_h[i])) / 3.0;
             self.hu[i] = (q0[i] + 2.0 * (q2[i] + dt * self.s.rhs_hu[i])) / 3.0;
         }
-        let (mut h, mut q) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
-        clean(&mut h, &mut q);
-        if self.params.friction != SwFriction::None {
-            for (qi, r) in q.iter_mut().zip(&self.rates) {
-                *qi /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
-            }
-        }
-        self.h = h;
-        self.hu = q;
-        self.stage = b;
-        self.state_changed();
+        self.end_step(dt, b);
     }
 
     /// One SSP-RK(3,2) step of `dt` (three forward-Euler stages of `dt / 2`, the last
@@ -766,41 +771,23 @@ impl ShallowWater {
         let (h2, q2) = rest.split_at_mut(n);
         h0.copy_from_slice(&self.h);
         q0.copy_from_slice(&self.hu);
-        let clean = |h: &mut [f64], q: &mut [f64]| {
-            for i in 0..h.len() {
-                if h[i] <= DRY_DEPTH {
-                    h[i] = h[i].max(0.0);
-                    q[i] = 0.0;
-                }
-            }
-        };
         for i in 0..n {
             h1[i] = h0[i] + half * self.s.rhs_h[i];
             q1[i] = q0[i] + half * self.s.rhs_hu[i];
         }
-        clean(h1, q1);
+        clean_dry(h1, q1);
         self.evaluate(h1, q1, kin(half));
         for i in 0..n {
             h2[i] = h1[i] + half * self.s.rhs_h[i];
             q2[i] = q1[i] + half * self.s.rhs_hu[i];
         }
-        clean(h2, q2);
+        clean_dry(h2, q2);
         self.evaluate(h2, q2, kin(dt));
         for i in 0..n {
             self.h[i] = (h0[i] + 2.0 * (h2[i] + half * self.s.rhs_h[i])) / 3.0;
             self.hu[i] = (q0[i] + 2.0 * (q2[i] + half * self.s.rhs_hu[i])) / 3.0;
         }
-        let (mut h, mut q) = (std::mem::take(&mut self.h), std::mem::take(&mut self.hu));
-        clean(&mut h, &mut q);
-        if self.params.friction != SwFriction::None {
-            for (qi, r) in q.iter_mut().zip(&self.rates) {
-                *qi /= 1.0 + dt * (r.damp_bottom + r.damp_walls);
-            }
-        }
-        self.h = h;
-        self.hu = q;
-        self.stage = b;
-        self.state_changed();
+        self.end_step(dt, b);
     }
 
     /// Advances by `dt` under the roll `kin(tau)` (tau from 0 to `dt`) in SSP-RK3 steps at
