@@ -19,6 +19,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
 use slosh_structure::{local_quadratic_fit, EquivalentLinear, MassMotion, RollParams};
 
+use crate::record::Column;
 use crate::case::{Case, StructureConfig};
 use crate::record::Record;
 use crate::reference::RollHistory;
@@ -166,7 +167,7 @@ pub fn run_series(dir: &Path) -> Result<MomentSeries> {
 /// `timeseries.csv` in `dir` (which names the run either way).
 pub fn run_series_of(dir: &Path, record: Option<&Record>) -> Result<MomentSeries> {
     let file = dir.join("timeseries.csv");
-    let names = ["t_s", "phi_rad", "phi_dot_rad_s", "q_fluid_nm"];
+    let names = crate::record::names(&[Column::Time, Column::Phi, Column::PhiDot, Column::QFluid]);
     let mut c = match record {
         Some(r) => r.columns(&names)?,
         None => {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::record::Column;
 use crate::case::Case;
 use crate::plot;
 use crate::reference::RollHistory;
@@ -72,8 +73,8 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         // The run's record; a condition taken as it was or resumed has its whole history
         // only in its timeseries.csv.
         let ts = match &r.record {
-            Some(rec) => rec.columns(&["t_s", "phi_rad"])?,
-            None => crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"])?,
+            Some(rec) => rec.columns(&[Column::Time.name(), Column::Phi.name()])?,
+            None => crate::record::read_columns(&dir.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()])?,
         };
         // A liquid run with a measured roll: its moment and energy budget against the
         // moment the record implies (`slosh analyse`), in `<label>/analysis/`.

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use slosh_coupler::components::SignalTable;
+use slosh_coupler::interface;
 use slosh_fluid::{LiquidSpec, RigidLiquidParams, Snapshots};
 use slosh_coupler::{CoSimulation, Component, Implicit, Scheme, System};
 use slosh_structure::{LinearRoll, MassMotion, PrescribedMotion, PrescribedRoll, Sinusoid, SphericRoll, Still, StructureComponent, TableColumns, Tabulated};
@@ -166,7 +167,7 @@ pub fn fluid_in(case: &Case, out: Option<&std::path::Path>) -> Result<Option<Box
             let mut data = slosh_structure::read_csv_columns(&case.resolve(file), &[time_column, column]).context("fluid")?;
             let q = data.pop().unwrap_or_default();
             let t = data.pop().unwrap_or_default();
-            Some(Box::new(SignalTable::new(FLUID, t, vec![("Q_fluid".into(), q)])?))
+            Some(Box::new(SignalTable::new(FLUID, t, vec![(interface::Q_FLUID.name.into(), q)])?))
         }
         Some(FluidConfig::Fmu { file, parameters, logging, python }) => {
             let path = case.resolve(file);
@@ -198,12 +199,13 @@ pub fn system_in(case: &Case, out: Option<&std::path::Path>) -> Result<System> {
     // The run records the roll angle from `structure.phi`: without it every sample
     // would be NaN, so a structure without a real output `phi` is refused here.
     let s = &sys.components()[si];
-    if !s.variables().iter().any(|v| v.name == "phi" && matches!(v.causality, slosh_coupler::Causality::Output | slosh_coupler::Causality::Local)) {
+    let phi = interface::PHI.name;
+    if !s.variables().iter().any(|v| v.name == phi && matches!(v.causality, slosh_coupler::Causality::Output | slosh_coupler::Causality::Local)) {
         let outputs: Vec<&str> =
             s.variables().iter().filter(|v| v.causality == slosh_coupler::Causality::Output).map(|v| v.name.as_str()).collect();
-        let what = match s.non_real_variable_type("phi") {
+        let what = match s.non_real_variable_type(phi) {
             Some(ty) => format!("its `phi` is of type {ty}, not a real"),
-            None if s.variables().iter().any(|v| v.name == "phi") => "its `phi` is not an output".to_string(),
+            None if s.variables().iter().any(|v| v.name == phi) => "its `phi` is not an output".to_string(),
             None => "it has no variable `phi`".to_string(),
         };
         anyhow::bail!(
@@ -219,7 +221,7 @@ pub fn system_in(case: &Case, out: Option<&std::path::Path>) -> Result<System> {
         }
         None => {
             if let Some(fi) = sys.index_of(FLUID) {
-                sys.connect("fluid.Q_fluid", "structure.Q_fluid").context("default connection")?;
+                sys.connect(&interface::Q_FLUID.path(FLUID), &interface::Q_FLUID.path(STRUCTURE)).context("default connection")?;
                 let inputs: Vec<String> = sys.components()[fi]
                     .variables()
                     .iter()
@@ -227,7 +229,7 @@ pub fn system_in(case: &Case, out: Option<&std::path::Path>) -> Result<System> {
                     .map(|v| v.name.clone())
                     .collect();
                 for name in inputs {
-                    sys.connect(&format!("structure.{name}"), &format!("fluid.{name}")).context("default connection")?;
+                    sys.connect(&format!("{STRUCTURE}.{name}"), &format!("{FLUID}.{name}")).context("default connection")?;
                 }
             }
         }
@@ -268,7 +270,7 @@ pub fn cosimulation_in(case: &Case, out: Option<&std::path::Path>) -> Result<CoS
         sim.set_substeps(name, *n).with_context(|| format!("coupling.substeps.{name}"))?;
     }
     let feeds = |to: &str| sim.system().connections().iter().any(|c| c.to_name == to);
-    let (q, w) = (format!("{STRUCTURE}.Q_fluid"), format!("{FLUID}.phi_dot"));
+    let (q, w) = (interface::Q_FLUID.path(STRUCTURE), interface::PHI_DOT.path(FLUID));
     if feeds(&q) && feeds(&w) {
         sim.set_interface_work(&q, &w)?;
     }

@@ -17,6 +17,7 @@ use anyhow::{bail, Context, Result};
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 
+use crate::record::Column;
 use crate::case::Case;
 use crate::reference::RollHistory;
 use crate::run;
@@ -159,7 +160,7 @@ impl Problem<'_> {
         }
         let case = self.case(factors, plot)?;
         let r = run::run(&case, dir, false)?;
-        let c = r.record.context("a study's run keeps its record")?.columns(&["t_s", "phi_rad"])?;
+        let c = r.record.context("a study's run keeps its record")?.columns(&[Column::Time.name(), Column::Phi.name()])?;
         let (t0, t1) = self.window;
         let r: Vec<f64> = c[0]
             .iter()

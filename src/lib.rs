@@ -19,7 +19,7 @@
 //! let case = slosh::case::Case::load_with(std::path::Path::new("cases/spheric9_water_linear.json"), &[])?;
 //! let r = slosh::run::run(&case, std::path::Path::new("results/water_linear"), false)?;
 //! let record = r.record.expect("run::run keeps the record");
-//! let phi = record.column("phi_rad")?;
+//! let phi = record.series(slosh::record::Column::Phi)?;
 //! println!("{} rows, last roll {} rad", record.len(), phi[phi.len() - 1]);
 //! # Ok::<(), anyhow::Error>(())
 //! ```

@@ -17,23 +17,19 @@ use crate::build;
 use crate::case::Case;
 use crate::moment_plot;
 use crate::plot;
-use crate::record::Record;
+use crate::record::{Column, Record};
 use crate::reference::{RollHistory, WindowMaxima};
 
-/// The columns of `timeseries.csv`, in order.
-pub const COLUMNS: [&str; 11] = [
-    "t_s",
-    "xi_m",
-    "phi_rad",
-    "phi_dot_rad_s",
-    "phi_ddot_rad_s2",
-    "q_fluid_nm",
-    "iterations",
-    "residual",
-    "work_structure_j",
-    "work_interface_j",
-    "converged",
-];
+/// The columns of `timeseries.csv`, in order: the names of [`Column::ALL`].
+pub const COLUMNS: [&str; Column::ALL.len()] = {
+    let mut names = [""; Column::ALL.len()];
+    let mut k = 0;
+    while k < names.len() {
+        names[k] = Column::ALL[k].name();
+        k += 1;
+    }
+    names
+};
 
 /// The columns of `coupling.csv` (implicit schemes): one row per sub-iteration.
 pub const COUPLING_COLUMNS: [&str; 3] = ["t_s", "iteration", "residual"];
@@ -90,22 +86,33 @@ pub struct RunOptions {
 
 /// Ports read for each row; `None` where the structure lacks the variable.
 struct Probes {
-    ports: Vec<Option<Port>>,
+    /// Per column, the structure's port it is read from (none for the columns the
+    /// step fills, or a variable the structure does not have).
+    ports: [Option<Port>; COLUMNS.len()],
+}
+
+/// The structure's values of a row, by column (NaN where not read).
+struct Readings([f64; COLUMNS.len()]);
+
+impl Readings {
+    fn get(&self, c: Column) -> f64 {
+        self.0[c.index()]
+    }
 }
 
 impl Probes {
     fn new(sys: &System) -> Self {
-        let names = ["xi", "phi", "phi_dot", "phi_ddot", "Q_fluid", "work_fluid"];
-        Self { ports: names.iter().map(|n| sys.port(&format!("{}.{n}", build::STRUCTURE)).ok().map(|(p, _)| p)).collect() }
+        let port = |c: Column| c.structure_variable().and_then(|v| sys.port(&v.path(build::STRUCTURE)).ok().map(|(p, _)| p));
+        Self { ports: Column::ALL.map(port) }
     }
-    fn read(&self, sys: &mut System) -> Result<[f64; 6]> {
-        let mut v = [f64::NAN; 6];
+    fn read(&self, sys: &mut System) -> Result<Readings> {
+        let mut v = [f64::NAN; COLUMNS.len()];
         for (k, p) in self.ports.iter().enumerate() {
             if let Some(p) = p {
                 v[k] = sys.get_port(*p)?;
             }
         }
-        Ok(v)
+        Ok(Readings(v))
     }
 }
 
@@ -671,7 +678,7 @@ impl Observer for MomentPlot<'_> {
             let (t, q) = match self.rows.take() {
                 Some(rows) => rows,
                 None => {
-                    let mut c = crate::record::read_columns(&self.out.join("timeseries.csv"), &["t_s", "q_fluid_nm"])?;
+                    let mut c = crate::record::read_columns(&self.out.join("timeseries.csv"), &[Column::Time.name(), Column::QFluid.name()])?;
                     let q = c.pop().unwrap_or_default();
                     (c.pop().unwrap_or_default(), q)
                 }
@@ -816,9 +823,22 @@ impl Tally {
 
 /// A row of `timeseries.csv` from the structure's probes `v` and the step's figures
 /// (a missing moment is 0: no liquid).
-fn row(t: f64, v: [f64; 6], iters: usize, res: f64, work: f64, converged: bool) -> [f64; COLUMNS.len()] {
-    let q = if v[4].is_nan() { 0.0 } else { v[4] };
-    [t, v[0], v[1], v[2], v[3], q, iters as f64, res, v[5], work, if converged { 1.0 } else { 0.0 }]
+fn row(t: f64, v: &Readings, iters: usize, res: f64, work: f64, converged: bool) -> [f64; COLUMNS.len()] {
+    Column::ALL.map(|c| match c {
+        Column::Time => t,
+        Column::QFluid if v.get(c).is_nan() => 0.0,
+        Column::Iterations => iters as f64,
+        Column::Residual => res,
+        Column::WorkInterface => work,
+        Column::Converged => {
+            if converged {
+                1.0
+            } else {
+                0.0
+            }
+        }
+        _ => v.get(c),
+    })
 }
 
 /// How a run ended.
@@ -997,15 +1017,15 @@ fn step_loop(
         };
         tally.count(&rep, case.coupling.dt);
         let v = probes.read(sim.system_mut())?;
-        if !v[1].is_finite() {
+        if !v.get(Column::Phi).is_finite() {
             end.failure = Some(anyhow::anyhow!("the roll angle became non-finite at t = {} s", rep.time));
             break;
         }
-        tally.take(rep.time, v[1].to_degrees(), reference);
+        tally.take(rep.time, v.get(Column::Phi).to_degrees(), reference);
         let signalled = INTERRUPTED.load(Ordering::SeqCst) && step < n_steps;
         let stop = opts.until.is_some_and(|u| rep.time >= u - 1e-9 * case.coupling.dt) && step < n_steps;
         let due = (step % checkpoints.every_steps == 0 && step < n_steps) || stop || signalled;
-        let written = (step % case.output.every as u64 == 0 || step == n_steps).then(|| row(rep.time, v, rep.iterations, rep.residual, rep.interface_work, rep.converged));
+        let written = (step % case.output.every as u64 == 0 || step == n_steps).then(|| row(rep.time, &v, rep.iterations, rep.residual, rep.interface_work, rep.converged));
         observers.on_step(&Step { index: step, t: rep.time, row: written.as_ref(), residual_history: &rep.residual_history, checkpoint: due })?;
         if due {
             let coupling = observers.coupling.as_ref().map(|c| &c.0);
@@ -1041,7 +1061,7 @@ fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: O
     } else {
         "completed"
     };
-    let work_structure = probes.read(sim.system_mut()).map(|v| v[5]).unwrap_or(f64::NAN);
+    let work_structure = probes.read(sim.system_mut()).map(|v| v.get(Column::WorkStructure)).unwrap_or(f64::NAN);
     let work_interface = sim.interface_work();
     let num = |x: f64| if x.is_finite() { serde_json::json!(x) } else { serde_json::Value::Null };
     let mut summary = serde_json::json!({
@@ -1143,9 +1163,9 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
         Some(r) => tally.restore(r, reference),
         None => {
             let v0 = probes.read(sim.system_mut())?;
-            tally.take(case.start_time, v0[1].to_degrees(), reference);
+            tally.take(case.start_time, v0.get(Column::Phi).to_degrees(), reference);
             let w0 = if sim.interface_work().is_nan() { f64::NAN } else { 0.0 };
-            let r0 = row(case.start_time, v0, 0, 0.0, w0, true);
+            let r0 = row(case.start_time, &v0, 0, 0.0, w0, true);
             observers.on_step(&Step { index: 0, t: case.start_time, row: Some(&r0), residual_history: &[], checkpoint: false })?;
         }
     }
@@ -1167,8 +1187,8 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
 
 /// Particle counts of an SPH fluid (null for other fluids).
 fn fluid_info(sys: &mut slosh_coupler::System) -> serde_json::Value {
-    let n = sys.get(&format!("{}.particles", build::FLUID)).ok();
-    let w = sys.get(&format!("{}.wall_particles", build::FLUID)).ok();
+    let n = sys.get(&format!("{}.{}", build::FLUID, slosh_fluid::PARTICLES)).ok();
+    let w = sys.get(&format!("{}.{}", build::FLUID, slosh_fluid::WALL_PARTICLES)).ok();
     match (n, w) {
         (Some(n), Some(w)) => serde_json::json!({ "particles": n as u64, "wall_particles": w as u64 }),
         _ => serde_json::Value::Null,

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::record::Column;
 use crate::case::Case;
 use crate::plot;
 use crate::reference::RollHistory;
@@ -195,7 +196,7 @@ pub fn sweep(cases: &[Case], param: &str, values: &[String], out: &Path, progres
             }
         };
         if let Some(rec) = record {
-            let c = rec.columns(&["t_s", "phi_rad"])?;
+            let c = rec.columns(&[Column::Time.name(), Column::Phi.name()])?;
             let deg: Vec<f64> = c[1].iter().map(|p| p.to_degrees()).collect();
             histories.push((format!("{param} = {value}"), c[0].clone(), deg));
         }

@@ -18,6 +18,7 @@ use std::process::Command;
 use anyhow::{anyhow, bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::record::Column;
 use crate::identify;
 use crate::vv::{self, Level};
 
@@ -617,7 +618,7 @@ fn outcome(smp: &Sample, out: &Path, water: &crate::reference::RollHistory) -> O
             o.max_deg = [s["max_abs_phi_deg"]["0-20"].as_f64(), s["max_abs_phi_deg"]["0-30"].as_f64()];
             o.wall_s = s["wall_time_s"].as_f64();
             if smp.liquid == "water" {
-                if let Ok(c) = crate::record::read_columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"]) {
+                if let Ok(c) = crate::record::read_columns(&dir.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()]) {
                     let rms = |t_end: f64| {
                         let (mut sum, mut n) = (0.0, 0usize);
                         for (t, p) in c[0].iter().zip(&c[1]) {

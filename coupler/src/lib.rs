@@ -8,6 +8,8 @@
 //! Coupling: [`Scheme`] (explicit serial, explicit parallel, implicit), [`Predictor`]
 //! of the interface values, [`ConvergenceMeasure`] and [`accelerators::Accelerator`]
 //! for the implicit iteration, and [`stability`] for what theory says about them.
+//! [`interface`] names the variables the liquid and the structure exchange (names
+//! and units only; the core never reads them).
 #![deny(missing_docs)]
 
 pub mod accelerators;
@@ -16,6 +18,7 @@ pub mod components;
 mod convergence;
 mod cosim;
 mod error;
+pub mod interface;
 mod predictor;
 pub mod stability;
 mod system;

@@ -16,6 +16,7 @@
 //! [`crate::encode_state`]: one encoding for every liquid.
 
 use serde::{Deserialize, Serialize};
+use slosh_coupler::interface::Q_FLUID;
 use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
 use crate::error::FluidError;
@@ -48,7 +49,7 @@ impl<L: Liquid> LiquidComponent<L> {
     /// Wraps `liquid` as the component named `name`.
     pub fn new(name: &str, liquid: L) -> Self {
         let mut variables = RollInputs::variables();
-        variables.push(Variable::new("Q_fluid", VR_Q, Causality::Output, "N.m", "moment of the liquid on the tank about O, full depth"));
+        variables.push(Q_FLUID.variable(VR_Q, Causality::Output, "moment of the liquid on the tank about O, full depth"));
         for (k, v) in liquid.variables().iter().enumerate() {
             let causality = match v.kind {
                 VariableKind::Output => Causality::Output,

@@ -78,7 +78,7 @@ pub use morris1997::Morris1997;
 pub use particles::{Particles, Rates};
 pub use plates::PlateFlow;
 pub use solver::{Counters, Kinematics, PairMode, Parts, Settings, Solver, SolverState};
-pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD};
+pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD, PARTICLES, WALL_PARTICLES};
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};
 pub use spec::LiquidSpec;

@@ -386,7 +386,7 @@ pub struct LinearSloshingState {
 
 const LINEAR_VARIABLES: [LiquidVariable; 2] = [
     LiquidVariable::output("eta_right", "m", "free-surface elevation at the right wall, tank frame"),
-    LiquidVariable::output("work_fluid", "J", "work of Q_fluid on the roll, with the component's inputs"),
+    LiquidVariable::interface_output(slosh_coupler::interface::WORK_FLUID, "work of Q_fluid on the roll, with the component's inputs"),
 ];
 
 impl LinearSloshingLiquid {

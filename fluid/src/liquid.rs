@@ -74,6 +74,11 @@ impl LiquidVariable {
     pub const fn output(name: &'static str, unit: &'static str, description: &'static str) -> Self {
         Self { name, kind: VariableKind::Output, unit, description }
     }
+    /// An output named as one of the tank's interface variables
+    /// ([`slosh_coupler::interface`]), with its name and unit.
+    pub const fn interface_output(v: slosh_coupler::interface::InterfaceVariable, description: &'static str) -> Self {
+        Self::output(v.name, v.unit, description)
+    }
     /// A local (diagnostic) variable.
     pub const fn local(name: &'static str, unit: &'static str, description: &'static str) -> Self {
         Self { name, kind: VariableKind::Local, unit, description }

@@ -2,9 +2,8 @@
 //! value references 0, 1 and 2, held over a step or ramped by first-order input
 //! derivatives (FMI's `SetRealInputDerivatives`).
 
+use slosh_coupler::interface::ROLL_INPUTS;
 use slosh_coupler::{Causality, ComponentError, ValueRef, Variable};
-
-const NAMES: [&str; 3] = ["phi", "phi_dot", "phi_ddot"];
 
 /// `phi, phi', phi''` at the step's start and their rates of change over the step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -18,11 +17,8 @@ pub(crate) struct RollInputs {
 impl RollInputs {
     /// The three input variables, value references 0, 1, 2.
     pub fn variables() -> Vec<Variable> {
-        vec![
-            Variable::new(NAMES[0], 0, Causality::Input, "rad", "roll angle of the tank"),
-            Variable::new(NAMES[1], 1, Causality::Input, "rad/s", "roll rate"),
-            Variable::new(NAMES[2], 2, Causality::Input, "rad/s2", "roll acceleration"),
-        ]
+        let what = ["roll angle of the tank", "roll rate", "roll acceleration"];
+        ROLL_INPUTS.iter().zip(what).enumerate().map(|(k, (v, d))| v.variable(k as ValueRef, Causality::Input, d)).collect()
     }
 
     /// Whether `vr` is one of the inputs.
@@ -37,7 +33,7 @@ impl RollInputs {
             return Err(ComponentError::BadAccess { component: component.into(), value_ref: vr, reason: "is not an input".into() });
         }
         if !value.is_finite() {
-            return Err(ComponentError::Failed { component: component.into(), message: format!("input {} = {value} is not finite", NAMES[vr as usize]) });
+            return Err(ComponentError::Failed { component: component.into(), message: format!("input {} = {value} is not finite", ROLL_INPUTS[vr as usize].name) });
         }
         self.value[vr as usize] = value;
         self.slope[vr as usize] = 0.0;

@@ -971,7 +971,7 @@ pub struct ShallowWaterState {
 
 const SW_VARIABLES: [LiquidVariable; 10] = [
     LiquidVariable::output("eta_right", "m", "free-surface elevation above the fill at the right wall, tank frame"),
-    LiquidVariable::output("work_fluid", "J", "work of Q_fluid on the roll, with the model's inputs"),
+    LiquidVariable::interface_output(slosh_coupler::interface::WORK_FLUID, "work of Q_fluid on the roll, with the model's inputs"),
     LiquidVariable::output("energy", "J", "the liquid's mechanical energy, inertial frame"),
     LiquidVariable::local("angular_momentum", "kg.m2/s", "the liquid's angular momentum about O"),
     LiquidVariable::output("moment_balance", "N.m", "weight moment minus the rate of angular momentum, mean over the last step"),

@@ -641,7 +641,7 @@ where
 
     /// Sets the roll kinematics from now on (values at the current time and slopes).
     pub fn set_kinematics(&mut self, value: [f64; 3], slope: [f64; 3]) -> Result<(), FluidError> {
-        for (k, name) in ["phi", "phi_dot", "phi_ddot"].iter().enumerate() {
+        for (k, name) in slosh_coupler::interface::ROLL_INPUTS.iter().map(|v| v.name).enumerate() {
             if !value[k].is_finite() {
                 return Err(FluidError::BadInput { name, value: value[k] });
             }

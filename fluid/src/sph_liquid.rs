@@ -59,14 +59,19 @@ pub struct SphLiquidState<const D: usize> {
     snapshot_index: usize,
 }
 
+/// The name of the SPH liquid's local variable holding its number of fluid particles.
+pub const PARTICLES: &str = "particles";
+/// The name of its local variable holding its number of wall (dummy) particles.
+pub const WALL_PARTICLES: &str = "wall_particles";
+
 const SPH_VARIABLES: [LiquidVariable; 7] = [
     LiquidVariable::output("energy", "J", "liquid energy, kinetic + potential (from O), inertial frame"),
     LiquidVariable::output("com_x", "m", "centre of mass x, tank frame"),
     LiquidVariable::output("com_y", "m", "centre of mass y, tank frame"),
-    LiquidVariable::output("work_fluid", "J", "work of Q_fluid on the roll, with the fluid's inputs"),
+    LiquidVariable::interface_output(slosh_coupler::interface::WORK_FLUID, "work of Q_fluid on the roll, with the fluid's inputs"),
     LiquidVariable::output("max_speed", "m/s", "largest particle speed in the tank frame"),
-    LiquidVariable::local("particles", "", "number of fluid particles"),
-    LiquidVariable::local("wall_particles", "", "number of wall (dummy) particles"),
+    LiquidVariable::local(PARTICLES, "", "number of fluid particles"),
+    LiquidVariable::local(WALL_PARTICLES, "", "number of wall (dummy) particles"),
 ];
 
 impl<const D: usize> SphLiquid<D> {

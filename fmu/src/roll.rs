@@ -10,6 +10,7 @@
 
 use std::fmt::Write as _;
 
+use slosh_coupler::interface::{InterfaceVariable, PHI, PHI_DDOT, PHI_DOT, Q_FLUID, WORK_FLUID, XI, XI_DOT};
 use slosh_structure::RollParams;
 
 use crate::fmi2::LOG_CATEGORIES;
@@ -114,17 +115,44 @@ fn real(name: &'static str, vr: u32, causality: &'static str, unit: &'static str
     FmuVariable { name, value_ref: vr, causality, kind: Kind::Real { unit, start }, description: d }
 }
 
+/// A variable of the tank's interface, under its name and unit.
+fn iface(v: InterfaceVariable, vr: u32, causality: &'static str, start: Option<f64>, d: &'static str) -> FmuVariable {
+    real(v.name, vr, causality, v.unit, start, d)
+}
+
+/// The roll FMU's dependencies by variable name, for both versions' `ModelStructure`:
+/// each output's direct dependencies while stepping (only `phi_ddot` depends on the
+/// input; the others on the state alone), and each initial unknown's at
+/// initialisation (`phi` and `phi_dot` the start values, `xi` and `xi_dot` the
+/// mass-motion law, `phi_ddot` every parameter and input, in `vars` order: the
+/// equation of motion).
+type Dependencies = [(&'static str, Vec<&'static str>); 5];
+
+fn model_structure(vars: &[FmuVariable]) -> (Dependencies, Dependencies) {
+    let outputs = [(PHI.name, vec![]), (PHI_DOT.name, vec![]), (PHI_DDOT.name, vec![Q_FLUID.name]), (XI.name, vec![]), (XI_DOT.name, vec![])];
+    let law = ["mass_motion", "mass_motion_file", "amplitude", "period", "phase_deg", "ramp", "xi_still"];
+    let all: Vec<&'static str> = vars.iter().filter(|v| v.causality == "parameter" || v.causality == "input").map(|v| v.name).collect();
+    let initial = [
+        (PHI.name, vec!["phi_start"]),
+        (PHI_DOT.name, vec!["phi_dot_start"]),
+        (PHI_DDOT.name, all),
+        (XI.name, law.to_vec()),
+        (XI_DOT.name, law.to_vec()),
+    ];
+    (outputs, initial)
+}
+
 /// Every variable of the roll FMU, in `ModelVariables` order.
 pub fn variables() -> Vec<FmuVariable> {
     let p = RollParams::default();
     let mut v = vec![
-        real("Q_fluid", 0, "input", "N.m", Some(0.0), "moment of the liquid on the tank about O"),
-        real("phi", 1, "output", "rad", None, "roll angle, counter-clockwise positive"),
-        real("phi_dot", 2, "output", "rad/s", None, "roll rate"),
-        real("phi_ddot", 3, "output", "rad/s2", None, "roll acceleration"),
-        real("xi", 4, "output", "m", None, "moving mass position along the rail"),
-        real("xi_dot", 5, "output", "m/s", None, "moving mass velocity"),
-        real("work_fluid", 6, "local", "J", None, "work of Q_fluid on the roll since the start"),
+        iface(Q_FLUID, 0, "input", Some(0.0), "moment of the liquid on the tank about O"),
+        iface(PHI, 1, "output", None, "roll angle, counter-clockwise positive"),
+        iface(PHI_DOT, 2, "output", None, "roll rate"),
+        iface(PHI_DDOT, 3, "output", None, "roll acceleration"),
+        iface(XI, 4, "output", None, "moving mass position along the rail"),
+        iface(XI_DOT, 5, "output", None, "moving mass velocity"),
+        iface(WORK_FLUID, 6, "local", None, "work of Q_fluid on the roll since the start"),
         real("inertia", 7, "local", "kg.m2", None, "the structure's own inertia about O now"),
     ];
     // The model parameters, from the one table of them.
@@ -249,28 +277,13 @@ pub fn model_description(version: &str) -> String {
         ix.sort_unstable();
         ix.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
     };
-    // During stepping only phi_ddot depends directly on the input; the others depend
-    // on the state alone.
-    let outputs: [(&str, Vec<&str>); 5] =
-        [("phi", vec![]), ("phi_dot", vec![]), ("phi_ddot", vec!["Q_fluid"]), ("xi", vec![]), ("xi_dot", vec![])];
+    let (outputs, initial) = model_structure(&vars);
     let _ = writeln!(x, "  <ModelStructure>");
     let _ = writeln!(x, "    <Outputs>");
     for (n, deps) in &outputs {
         let _ = writeln!(x, r#"      <Unknown index="{}" dependencies="{}"/>"#, index(n), list(deps));
     }
     let _ = writeln!(x, "    </Outputs>");
-    // At initialisation: phi and phi_dot are the start values; xi and xi_dot come from
-    // the mass-motion law; phi_ddot depends on everything (the equation of motion).
-    let law = ["mass_motion", "mass_motion_file", "amplitude", "period", "phase_deg", "ramp", "xi_still"];
-    let mut all: Vec<&str> = vars.iter().filter(|v| v.causality == "parameter" || v.causality == "input").map(|v| v.name).collect();
-    all.sort_by_key(|n| index(n));
-    let initial: [(&str, Vec<&str>); 5] = [
-        ("phi", vec!["phi_start"]),
-        ("phi_dot", vec!["phi_dot_start"]),
-        ("phi_ddot", all.clone()),
-        ("xi", law.to_vec()),
-        ("xi_dot", law.to_vec()),
-    ];
     let _ = writeln!(x, "    <InitialUnknowns>");
     for (n, deps) in &initial {
         let _ = writeln!(x, r#"      <Unknown index="{}" dependencies="{}"/>"#, index(n), list(deps));
@@ -361,18 +374,11 @@ pub fn model_description_fmi3(version: &str) -> String {
     let vr = |name: &str| vars.iter().find(|v| v.name == name).map(value_ref_fmi3).unwrap_or(u32::MAX);
     let list = |names: &[&str]| names.iter().map(|n| vr(n).to_string()).collect::<Vec<_>>().join(" ");
     let _ = writeln!(x, "  <ModelStructure>");
-    for (n, deps) in [("phi", vec![]), ("phi_dot", vec![]), ("phi_ddot", vec!["Q_fluid"]), ("xi", vec![]), ("xi_dot", vec![])] {
+    let (outputs, initial) = model_structure(&vars);
+    for (n, deps) in outputs {
         let _ = writeln!(x, r#"    <Output valueReference="{}" dependencies="{}"/>"#, vr(n), list(&deps));
     }
-    let law = ["mass_motion", "mass_motion_file", "amplitude", "period", "phase_deg", "ramp", "xi_still"];
-    let all: Vec<&str> = vars.iter().filter(|v| v.causality == "parameter" || v.causality == "input").map(|v| v.name).collect();
-    for (n, deps) in [
-        ("phi", vec!["phi_start"]),
-        ("phi_dot", vec!["phi_dot_start"]),
-        ("phi_ddot", all.clone()),
-        ("xi", law.to_vec()),
-        ("xi_dot", law.to_vec()),
-    ] {
+    for (n, deps) in initial {
         let _ = writeln!(x, r#"    <InitialUnknown valueReference="{}" dependencies="{}"/>"#, vr(n), list(&deps));
     }
     let _ = writeln!(x, "  </ModelStructure>");

@@ -4,12 +4,10 @@
 //! local `work_fluid` (the work of `Q_fluid` on the roll, integrated by the structure
 //! with its own sub-steps) and `inertia`; one parameter per model parameter.
 
+use slosh_coupler::interface::{PHI, PHI_DDOT, PHI_DOT, Q_FLUID, WORK_FLUID, XI, XI_DOT};
 use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
 use crate::{LinearInput, RollModel, RollState};
-
-/// The output names of a structure component, in value-reference order after `Q_fluid`.
-pub const STRUCTURE_OUTPUTS: [&str; 5] = ["phi", "phi_dot", "phi_ddot", "xi", "xi_dot"];
 
 const VR_Q: ValueRef = 0;
 const VR_PHI: ValueRef = 1;
@@ -45,13 +43,13 @@ impl<M: RollModel> StructureComponent<M> {
     /// Wraps `model` under the instance name `name`.
     pub fn new(name: &str, model: M) -> Self {
         let mut variables = vec![
-            Variable::new("Q_fluid", VR_Q, Causality::Input, "N.m", "moment of the liquid on the tank about O"),
-            Variable::new("phi", VR_PHI, Causality::Output, "rad", "roll angle, counter-clockwise positive"),
-            Variable::new("phi_dot", VR_PHI_DOT, Causality::Output, "rad/s", "roll rate"),
-            Variable::new("phi_ddot", VR_PHI_DDOT, Causality::Output, "rad/s2", "roll acceleration"),
-            Variable::new("xi", VR_XI, Causality::Output, "m", "moving mass position along the rail"),
-            Variable::new("xi_dot", VR_XI_DOT, Causality::Output, "m/s", "moving mass velocity"),
-            Variable::new("work_fluid", VR_WORK, Causality::Local, "J", "work of Q_fluid on the roll since the start"),
+            Q_FLUID.variable(VR_Q, Causality::Input, "moment of the liquid on the tank about O"),
+            PHI.variable(VR_PHI, Causality::Output, "roll angle, counter-clockwise positive"),
+            PHI_DOT.variable(VR_PHI_DOT, Causality::Output, "roll rate"),
+            PHI_DDOT.variable(VR_PHI_DDOT, Causality::Output, "roll acceleration"),
+            XI.variable(VR_XI, Causality::Output, "moving mass position along the rail"),
+            XI_DOT.variable(VR_XI_DOT, Causality::Output, "moving mass velocity"),
+            WORK_FLUID.variable(VR_WORK, Causality::Local, "work of Q_fluid on the roll since the start"),
             Variable::new("inertia", VR_INERTIA, Causality::Local, "kg.m2", "the structure's own inertia about O now"),
         ];
         let params = model.parameters();

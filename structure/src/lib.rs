@@ -31,7 +31,7 @@ mod rk4;
 mod spheric_roll;
 
 pub use budget::{local_quadratic_fit, EquivalentLinear, RollPowers};
-pub use component::{StructureComponent, STRUCTURE_OUTPUTS};
+pub use component::StructureComponent;
 pub use error::StructureError;
 pub use linear_roll::{LinearRoll, LinearRollParams};
 pub use mass_motion::{read_csv_columns, MassMotion, MassState, Sinusoid, Still, Tabulated, TableColumns};

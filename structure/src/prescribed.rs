@@ -10,6 +10,7 @@
 //! and phi''. Between samples the three are interpolated linearly. This smooths the
 //! measurement noise that plain finite differences would amplify into phi''.
 
+use slosh_coupler::interface::{PHI, PHI_DDOT, PHI_DOT, Q_FLUID, WORK_FLUID};
 use slosh_coupler::{Causality, Component, ComponentError, SavedState, ValueRef, Variable};
 
 /// The prescribed law.
@@ -108,11 +109,11 @@ impl PrescribedRoll {
     /// The component for `motion`.
     pub fn new(name: &str, motion: PrescribedMotion) -> Self {
         let variables = vec![
-            Variable::new("Q_fluid", 0, Causality::Input, "N.m", "moment of the liquid (recorded only)"),
-            Variable::new("phi", 1, Causality::Output, "rad", "prescribed roll angle"),
-            Variable::new("phi_dot", 2, Causality::Output, "rad/s", "prescribed roll rate"),
-            Variable::new("phi_ddot", 3, Causality::Output, "rad/s2", "prescribed roll acceleration"),
-            Variable::new("work_fluid", 4, Causality::Local, "J", "work of the recorded Q_fluid on the roll"),
+            Q_FLUID.variable(0, Causality::Input, "moment of the liquid (recorded only)"),
+            PHI.variable(1, Causality::Output, "prescribed roll angle"),
+            PHI_DOT.variable(2, Causality::Output, "prescribed roll rate"),
+            PHI_DDOT.variable(3, Causality::Output, "prescribed roll acceleration"),
+            WORK_FLUID.variable(4, Causality::Local, "work of the recorded Q_fluid on the roll"),
         ];
         Self { name: name.into(), motion, variables, t: 0.0, q: 0.0, work: 0.0 }
     }
