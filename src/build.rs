@@ -6,7 +6,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use slosh_coupler::components::SignalTable;
 use slosh_coupler::interface;
-use slosh_fluid::{LiquidSpec, RigidLiquidParams, Snapshots};
+use slosh_fluid::{LiquidSpec, Snapshots};
 use slosh_coupler::{CoSimulation, Component, Implicit, Scheme, System};
 use slosh_structure::{LinearRoll, MassMotion, PrescribedMotion, PrescribedRoll, Sinusoid, SphericRoll, Still, StructureComponent, TableColumns, Tabulated};
 
@@ -146,9 +146,7 @@ pub fn liquid_spec(case: &Case) -> Result<Option<LiquidSpec>> {
         }
         Some(f @ FluidConfig::LinearSloshing { .. }) => Some(LiquidSpec::LinearSloshing(f.linear_sloshing_params()?)),
         Some(f @ FluidConfig::ShallowWater { .. }) => Some(LiquidSpec::ShallowWater(f.shallow_water_params()?)),
-        Some(FluidConfig::RigidLiquid { added_inertia, mass, com_x, com_y, g }) => {
-            Some(LiquidSpec::RigidLiquid(RigidLiquidParams { added_inertia: *added_inertia, mass: *mass, com_x: *com_x, com_y: *com_y, g: *g }))
-        }
+        Some(f @ FluidConfig::RigidLiquid { .. }) => Some(LiquidSpec::RigidLiquid(f.rigid_liquid_params()?)),
     })
 }
 

@@ -842,18 +842,14 @@ impl Case {
         if let Some(FluidConfig::Table { file, .. } | FluidConfig::Fmu { file, .. }) = &self.fluid {
             self.check_file("fluid.file", file)?;
         }
-        if let Some(FluidConfig::RigidLiquid { added_inertia, mass, com_x, com_y, g }) = &self.fluid {
-            check("fluid.added_inertia", *added_inertia, *added_inertia >= 0.0, "must not be negative")?;
-            check("fluid.mass", *mass, *mass >= 0.0, "must not be negative")?;
-            check("fluid.com_x", *com_x, true, "")?;
-            check("fluid.com_y", *com_y, true, "")?;
-            check("fluid.g", *g, *g >= 0.0, "must not be negative")?;
+        if let Some(f @ FluidConfig::RigidLiquid { .. }) = &self.fluid {
+            f.rigid_liquid_params()?.validate().map_err(|e| anyhow::anyhow!("`fluid.{}", e.trim_start_matches('`')))?;
         }
         if let Some(f @ FluidConfig::LinearSloshing { .. }) = &self.fluid {
             f.linear_sloshing_params()?.validate().map_err(|e| anyhow::anyhow!("fluid: {e}"))?;
         }
         if let Some(f @ FluidConfig::ShallowWater { .. }) = &self.fluid {
-            f.shallow_water_params()?.validate().map_err(|e| anyhow::anyhow!("fluid.{}", e.trim_start_matches('`')))?;
+            f.shallow_water_params()?.validate().map_err(|e| anyhow::anyhow!("`fluid.{}", e.trim_start_matches('`')))?;
         }
         if let Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, dimension, wall_reach, .. }) = &self.fluid {
             match (*dimension, wall_reach) {
@@ -962,6 +958,13 @@ impl FluidConfig {
             modes: *modes,
             damping: *damping,
         })
+    }
+    /// The parameters of a rigid liquid (an error for other models).
+    pub fn rigid_liquid_params(&self) -> Result<slosh_fluid::RigidLiquidParams> {
+        let FluidConfig::RigidLiquid { added_inertia, mass, com_x, com_y, g } = self else {
+            bail!("not a rigid liquid");
+        };
+        Ok(slosh_fluid::RigidLiquidParams { added_inertia: *added_inertia, mass: *mass, com_x: *com_x, com_y: *com_y, g: *g })
     }
     /// The parameters of a shallow-water fluid (an error for other models).
     pub fn shallow_water_params(&self) -> Result<slosh_fluid::ShallowWaterParams> {

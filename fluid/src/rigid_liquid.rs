@@ -68,7 +68,7 @@ impl RigidLiquidParams {
             ("g", self.g, self.g >= 0.0),
         ] {
             if !v.is_finite() || !ok {
-                return Err(format!("{n} = {v} must be a finite{} number", if ok { "" } else { ", non-negative" }));
+                return Err(format!("`{n}` = {v}: must be a finite{} number", if ok { "" } else { ", non-negative" }));
             }
         }
         Ok(())
