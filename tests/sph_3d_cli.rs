@@ -2,12 +2,9 @@
 //! at the coarsest 3D resolution (the CI smoke run), with its VTK series, and the 3D
 //! verification cases accepted by `slosh check`.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{command, root};
 
 /// The overrides of `cases/presets/3d.json`, as `--set` arguments.
 fn preset_3d() -> Vec<String> {
@@ -29,7 +26,7 @@ fn coupled_3d_smoke_run() {
         args.extend(["--set".to_string(), s.to_string()]);
     }
     args.extend(["--out".to_string(), dir.path().to_str().unwrap().into()]);
-    let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(&args).output().unwrap();
+    let o = command().current_dir(root()).args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["fluid"]["particles"].as_f64(), Some(3120.0), "{summary}");
@@ -64,7 +61,7 @@ fn coupled_3d_smoke_run() {
 #[test]
 fn three_d_cases_check_and_bad_ones_are_refused() {
     for c in ["static_tilt_5deg_3d", "static_tilt_10deg_3d", "hydrostatic_3d"] {
-        let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(["check", &format!("cases/verify/{c}.json")]).output().unwrap();
+        let o = command().current_dir(root()).args(["check", &format!("cases/verify/{c}.json")]).output().unwrap();
         assert!(o.status.success(), "{c}: {}", String::from_utf8_lossy(&o.stderr));
     }
     let bad = |sets: &[&str]| {
@@ -72,7 +69,7 @@ fn three_d_cases_check_and_bad_ones_are_refused() {
         for s in sets {
             a.extend(["--set".to_string(), s.to_string()]);
         }
-        let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(&a).output().unwrap();
+        let o = command().current_dir(root()).args(&a).output().unwrap();
         assert!(!o.status.success());
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
@@ -83,7 +80,7 @@ fn three_d_cases_check_and_bad_ones_are_refused() {
     for s in preset_3d() {
         a.push(s);
     }
-    let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(&a).output().unwrap();
+    let o = command().current_dir(root()).args(&a).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
     assert!(text.contains("3120 fluid + 40976 wall"), "{text}");
     let wall = text.lines().find(|l| l.trim_start().starts_with("wall time:")).unwrap_or_else(|| panic!("{text}"));
