@@ -247,6 +247,9 @@ pub struct DrivenRow {
     pub fluid_particles: usize,
     /// Wall particles.
     pub wall_particles: usize,
+    /// 3D: the height above the bottom up to which wall particles are kept (plus the
+    /// kernel's support) \[m\]; `None` for every wall particle, the lid's included.
+    pub wall_reach: Option<f64>,
     /// Physical time swayed before the timing \[s\].
     pub warm_up: f64,
     /// Steps per timed run (the same steps for every run).
@@ -404,7 +407,7 @@ pub fn print_shallow_water(rows: &[SwBenchRow]) {
 /// Times one driven configuration: the sway from rest for `warm_up` seconds (2
 /// threads), then, from that state, `steps` steps (at least 20; by default as many as
 /// one thread takes in `seconds`) on 1 and 2 threads in turn, `repeats` times each.
-fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up: f64, seconds: f64, steps: Option<usize>, repeats: usize) -> Result<DrivenRow> {
+fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up: f64, seconds: f64, steps: Option<usize>, repeats: usize, wall_reach: Option<f64>) -> Result<DrivenRow> {
     let (amp, period) = SWAY;
     let omega = 2.0 * std::f64::consts::PI / period;
     let sway = [-amp * omega * omega, omega];
@@ -471,6 +474,7 @@ fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up:
                 .into(),
                 fluid_particles: s.particles().len(),
                 wall_particles: s.wall_positions().len(),
+                wall_reach: if dim == 3 { wall_reach } else { None },
                 warm_up,
                 steps: n,
                 repeats: repeats.max(1),
@@ -490,7 +494,7 @@ fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up:
         }};
     }
     if dim == 3 {
-        let b: Result<TankSphD<3>, _> = cfg.build_3d(kin, Some(0.3));
+        let b: Result<TankSphD<3>, _> = cfg.build_3d(kin, wall_reach);
         row!(b)
     } else {
         row!(cfg.build(kin))
@@ -514,11 +518,17 @@ pub struct DrivenOptions {
     pub dx_2d: f64,
     /// Spacing of the 3D row \[m\] (8 particles across the 92 mm fill by default).
     pub dx_3d: f64,
+    /// 3D: keep the wall particles up to this height above the bottom (plus the kernel's
+    /// support) \[m\], 0.3 by default; `None` keeps every wall particle, as the case
+    /// presets do.
+    pub wall_reach: Option<f64>,
+    /// Only this way of evaluating the pairs (both by default).
+    pub pair_mode: Option<PairMode>,
 }
 
 impl Default for DrivenOptions {
     fn default() -> Self {
-        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: 0.092 / 8.0 }
+        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: 0.092 / 8.0, wall_reach: Some(0.3), pair_mode: None }
     }
 }
 
@@ -537,15 +547,19 @@ pub fn run_driven(o: &DrivenOptions) -> Result<Vec<DrivenRow>> {
         configs.retain(|c| c.2 == d);
     }
     println!(
-        "Driven: the tank swayed along x, {} m at T = {} s, from rest; timed after {} s (median of {} alternating runs per thread count, the same steps from the same state).",
-        SWAY.0, SWAY.1, o.warm_up, o.repeats
+        "Driven: the tank swayed along x, {} m at T = {} s, from rest; timed after {} s (median of {} alternating runs per thread count, the same steps from the same state); 3D walls {}.",
+        SWAY.0, SWAY.1, o.warm_up, o.repeats,
+        o.wall_reach.map_or("all kept".to_string(), |r| format!("kept up to {r} m"))
     );
     println!("| case | D | h/dx | dx (mm) | pairs | fluid | walls | steps | rebuilds/step | ms/step 1 thr | ms/step 2 thr | M particle-steps/s 1 thr | 2 thr | efficiency 2 thr | CPU ms/step 1 thr | 2 thr | bytes/particle | same bits | load |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     for (label, cfg, dim) in configs {
         for mode in [PairMode::Gather, PairMode::PairsOnce] {
-            let r = driven_one(label, &cfg, dim, mode, o.warm_up, o.seconds, o.steps, o.repeats)?;
+            if o.pair_mode.is_some_and(|m| m != mode) {
+                continue;
+            }
+            let r = driven_one(label, &cfg, dim, mode, o.warm_up, o.seconds, o.steps, o.repeats, o.wall_reach)?;
             println!(
                 "| {} | {dim} | {} | {:.3} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0}% | {:.3} | {:.3} | {:.0} | {} | {:.1} |",
                 r.label,

@@ -208,6 +208,14 @@ enum Command {
         /// 0.092/8), for a short check.
         #[arg(long, num_args = 2, value_names = ["DX_2D", "DX_3D"])]
         driven_dx: Option<Vec<f64>>,
+        /// Driven rows, 3D: keep every wall particle (the lid's included), as the case
+        /// presets do, instead of those up to 0.3 m above the bottom.
+        #[arg(long)]
+        all_walls: bool,
+        /// Driven rows: only this way of evaluating the pairs, `gather` or `pairs_once`
+        /// (default both).
+        #[arg(long)]
+        pairs: Option<String>,
     },
     /// The liquid's moment and the roll's energy budget per time window, for the
     /// case's measured roll (moment inferred through its roll model) and for runs:
@@ -417,7 +425,7 @@ fn real_main() -> Result<bool> {
             println!("outputs in {}", out.display());
             Ok(true)
         }
-        Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time, rows, warm_up, repeats, steps, driven_dx } => {
+        Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time, rows, warm_up, repeats, steps, driven_dx, all_walls, pairs } => {
             let (released, driven) = match rows.as_str() {
                 "all" => (true, true),
                 "released" => (true, false),
@@ -427,7 +435,16 @@ fn real_main() -> Result<bool> {
             let (released, driven) = if shallow_water { (false, false) } else { (released, driven) };
             let rel = if released { bench::run(seconds, quick, dimension)? } else { Vec::new() };
             let drv = if driven {
-                let mut o = bench::DrivenOptions { warm_up, seconds, steps, repeats, dimension, ..Default::default() };
+                let pair_mode = match pairs.as_deref() {
+                    None => None,
+                    Some("gather") => Some(slosh_fluid::PairMode::Gather),
+                    Some("pairs_once") => Some(slosh_fluid::PairMode::PairsOnce),
+                    Some(other) => anyhow::bail!("`--pairs {other}`: expected gather or pairs_once"),
+                };
+                let mut o = bench::DrivenOptions { warm_up, seconds, steps, repeats, dimension, pair_mode, ..Default::default() };
+                if all_walls {
+                    o.wall_reach = None;
+                }
                 if let Some(d) = driven_dx {
                     (o.dx_2d, o.dx_3d) = (d[0], d[1]);
                 }
