@@ -46,7 +46,12 @@ pub const COST_SW_CELL_STAGE_S: f64 = 150e-9;
 /// took 96-116 ms a step on 2 threads with the machine loaded (docs/results/sph_3d.md),
 /// 5.6 us per particle-step on one thread with the two-thread speed-up below. A 3D
 /// particle has about four times the 2D neighbours; most wall particles only sum their
-/// fluid neighbours' pressure.
+/// fluid neighbours' pressure. On idle cores (the other jobs paused) the driven row with
+/// every wall particle kept, as the presets lay them (`slosh bench --rows driven
+/// --dimension 3 --all-walls`, 3120 fluid + 40976 wall particles), took 53-62 ms a step on
+/// one thread, 1.2-1.4 us per particle-step, and 1.8-1.9 times less on two
+/// (docs/results/bench.md, "3D side by side with DualSPHysics 5.4"): the figure kept here
+/// is the shared machine's, which the long runs see.
 pub const COST_SPH3_PARTICLE_STEP_S: f64 = 5.6e-6;
 /// Memory per 3D SPH particle [bytes]: 1710 measured (docs/results/sph_3d.md), with room.
 pub const MEMORY_PER_PARTICLE_3D: f64 = 2500.0;
