@@ -28,7 +28,10 @@
 //! The sway is started from rest and run for a warm-up time first; then the same steps
 //! from the same state are timed on 1 and 2 threads in turn, several times in one
 //! process, for each way of evaluating the pairs ([`PairMode`]). Every timed run of a
-//! row must end in the same state to the bit (checked, and reported).
+//! row must end in the same state to the bit (checked, and reported). The driven 3D row
+//! keeps its wall particles to 0.3 m like the released rows unless
+//! [`DrivenOptions::wall_reach`] is `None` (`--all-walls`: every wall particle, the
+//! lid's included, as the case presets lay them).
 
 use std::time::Instant;
 
