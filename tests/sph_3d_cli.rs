@@ -63,9 +63,16 @@ fn coupled_3d_smoke_run() {
 /// model, or a wall reach in 2D, is refused by name.
 #[test]
 fn three_d_cases_check_and_bad_ones_are_refused() {
-    for c in ["static_tilt_5deg_3d", "static_tilt_10deg_3d", "hydrostatic_3d"] {
+    for c in ["static_tilt_5deg_3d", "static_tilt_10deg_3d", "hydrostatic_3d", "forced_roll_3d_convergence"] {
         let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(["check", &format!("cases/verify/{c}.json")]).output().unwrap();
         assert!(o.status.success(), "{c}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    // The moment's convergence study runs that case at 10 and 12 across as well; 6 across
+    // is too coarse for the 3D box (docs/results/sph_3d.md).
+    for (n, ok) in [(10, true), (12, true), (6, false)] {
+        let set = format!("fluid.resolution.particles_across_depth={n}");
+        let o = Command::new(env!("CARGO_BIN_EXE_slosh")).current_dir(root()).args(["check", "cases/verify/forced_roll_3d_convergence.json", "--set", &set]).output().unwrap();
+        assert_eq!(o.status.success(), ok, "{n} across: {}", String::from_utf8_lossy(&o.stderr));
     }
     let bad = |sets: &[&str]| {
         let mut a = vec!["check".to_string(), "cases/spheric9_water.json".into()];
