@@ -218,7 +218,9 @@ def main():
             if any(not math.isfinite(x) for x in v):
                 continue
             diffs = ", ".join(f"{100 * (v[j] - v[-1]) / abs(v[-1]):+.2f}%" for j in range(len(v) - 1)) if not k.startswith("t_") and k != "zero" else ", ".join(f"{v[j] - v[-1]:+.4f} s" for j in range(len(v) - 1))
-            print(f"| {k} | " + ", ".join(f"{x:.4f}" for x in v) + f" | {diffs} | {gci_text(v, hs)} |")
+            timing = k.startswith("t_") or k == "zero"
+            verdict = "(a time: differences only)" if timing else gci_text(v, hs)
+            print(f"| {k} | " + ", ".join(f"{x:.4f}" for x in v) + f" | {diffs} | {verdict} |")
 
 
 if __name__ == "__main__":
