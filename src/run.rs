@@ -924,31 +924,25 @@ struct Observers<'a> {
 }
 
 impl Observers<'_> {
-    fn on_step(&mut self, step: &Step) -> Result<()> {
-        self.timeseries.on_step(step)?;
+    /// Calls `f` on every observer in turn, stopping at the first error.
+    fn each(&mut self, mut f: impl FnMut(&mut dyn Observer) -> Result<()>) -> Result<()> {
+        f(&mut self.timeseries)?;
         if let Some(c) = self.coupling.as_mut() {
-            c.on_step(step)?;
+            f(c)?;
         }
         for o in &mut self.others {
-            o.on_step(step)?;
+            f(o.as_mut())?;
         }
         for o in self.borrowed.iter_mut() {
-            o.on_step(step)?;
+            f(&mut **o)?;
         }
         Ok(())
     }
+    fn on_step(&mut self, step: &Step) -> Result<()> {
+        self.each(|o| o.on_step(step))
+    }
     fn on_finish(&mut self, end: &Finish) -> Result<()> {
-        self.timeseries.on_finish(end)?;
-        if let Some(c) = self.coupling.as_mut() {
-            c.on_finish(end)?;
-        }
-        for o in &mut self.others {
-            o.on_finish(end)?;
-        }
-        for o in self.borrowed.iter_mut() {
-            o.on_finish(end)?;
-        }
-        Ok(())
+        self.each(|o| o.on_finish(end))
     }
 }
 

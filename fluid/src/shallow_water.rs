@@ -729,14 +729,7 @@ impl ShallowWater {
     fn rk3(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
         let n = self.h.len();
         let mut b = std::mem::take(&mut self.stage);
-        b.resize(6 * n, 0.0);
-        let (h0, rest) = b.split_at_mut(n);
-        let (q0, rest) = rest.split_at_mut(n);
-        let (h1, rest) = rest.split_at_mut(n);
-        let (q1, rest) = rest.split_at_mut(n);
-        let (h2, q2) = rest.split_at_mut(n);
-        h0.copy_from_slice(&self.h);
-        q0.copy_from_slice(&self.hu);
+        let [h0, q0, h1, q1, h2, q2] = stages(&mut b, &self.h, &self.hu);
         for i in 0..n {
             h1[i] = h0[i] + dt * self.s.rhs_h[i];
             q1[i] = q0[i] + dt * self.s.rhs_hu[i];
@@ -763,14 +756,7 @@ impl ShallowWater {
         let n = self.h.len();
         let half = 0.5 * dt;
         let mut b = std::mem::take(&mut self.stage);
-        b.resize(6 * n, 0.0);
-        let (h0, rest) = b.split_at_mut(n);
-        let (q0, rest) = rest.split_at_mut(n);
-        let (h1, rest) = rest.split_at_mut(n);
-        let (q1, rest) = rest.split_at_mut(n);
-        let (h2, q2) = rest.split_at_mut(n);
-        h0.copy_from_slice(&self.h);
-        q0.copy_from_slice(&self.hu);
+        let [h0, q0, h1, q1, h2, q2] = stages(&mut b, &self.h, &self.hu);
         for i in 0..n {
             h1[i] = h0[i] + half * self.s.rhs_h[i];
             q1[i] = q0[i] + half * self.s.rhs_hu[i];
@@ -1141,3 +1127,17 @@ impl Liquid for ShallowWaterLiquid {
         Ok(())
     }
 }
+
+/// The scratch `b` as an RK step's six arrays of `h.len()` cells: the start `(h0, q0)`,
+/// filled with `h` and `hu`, and two stages `(h1, q1)`, `(h2, q2)`.
+fn stages<'a>(b: &'a mut Vec<f64>, h: &[f64], hu: &[f64]) -> [&'a mut [f64]; 6] {
+    let n = h.len();
+    b.resize(6 * n, 0.0);
+    let mut parts = b.chunks_exact_mut(n.max(1));
+    let mut next = || parts.next().unwrap_or_default();
+    let out = [next(), next(), next(), next(), next(), next()];
+    out[0].copy_from_slice(h);
+    out[1].copy_from_slice(hu);
+    out
+}
+
