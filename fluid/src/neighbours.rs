@@ -4,6 +4,12 @@
 use nalgebra::SVector;
 use rayon::prelude::*;
 
+/// Rows per parallel piece of the list builds. On two threads a parallel loop ends when
+/// its last piece does, so a piece must be short next to the loop (a row costs a scan of
+/// 3^D cells, a fraction of a microsecond in 2D): 64 rows keep the wait at the end of a
+/// build to some ten microseconds, and the 2850 rows of the 2D wall list in some 45 pieces.
+const ROWS: usize = 64;
+
 /// A uniform grid of cubic cells, padded by one cell on every side so that the
 /// 3^D neighbour cells of an interior cell always exist.
 #[derive(Clone, Debug)]
@@ -100,6 +106,15 @@ impl CellList {
         }
         Ok((Self { start, cells }, perm))
     }
+
+    /// The cell list of the particles reordered by `perm` (new i = old `perm[i]`): the
+    /// same cell starts, each particle's cell moved with it. With the permutation that
+    /// [`CellList::build`] returned, this is what building from the sorted particles
+    /// gives, without binning them again.
+    pub fn permuted(self, perm: &[u32]) -> Self {
+        let cells = perm.par_iter().with_min_len(2048).map(|&i| self.cells[i as usize]).collect();
+        Self { start: self.start, cells }
+    }
 }
 
 /// Neighbour lists in compressed rows: the neighbours of i are
@@ -132,7 +147,7 @@ impl NeighbourList {
     /// The entries `(i, j)` for which `keep(i, j)` holds, each row in its order.
     pub fn filter_rows(&self, keep: impl Fn(usize, u32) -> bool + Sync) -> Self {
         let n = self.offset.len().saturating_sub(1);
-        let counts: Vec<u32> = (0..n).into_par_iter().with_min_len(256).map(|i| self.of(i).iter().filter(|&&j| keep(i, j)).count() as u32).collect();
+        let counts: Vec<u32> = (0..n).into_par_iter().with_min_len(ROWS).map(|i| self.of(i).iter().filter(|&&j| keep(i, j)).count() as u32).collect();
         let offset = prefix_sums(&counts);
         let mut index = vec![0u32; offset[n] as usize];
         fill_rows(&offset, &mut index, |i, out| {
@@ -201,7 +216,7 @@ impl NeighbourList {
         let n = q.len();
         let counts: Vec<u32> = (0..n)
             .into_par_iter()
-            .with_min_len(256)
+            .with_min_len(ROWS)
             .map(|i| {
                 let mut k = 0u32;
                 scan(i, &mut |_| k += 1);
@@ -234,15 +249,15 @@ pub fn prefix_sums(counts: &[u32]) -> Vec<u32> {
 }
 
 /// Fills a flat array of rows (row i is `data[offset[i]..offset[i+1]]`) in parallel,
-/// blocks of 256 rows at a time: `fill(i, row)` writes row i. Which thread writes a
+/// blocks of [`ROWS`] rows at a time: `fill(i, row)` writes row i. Which thread writes a
 /// row does not change what is written, so the result is thread-count independent.
 pub fn fill_rows<T: Send>(offset: &[u32], data: &mut [T], fill: impl Fn(usize, &mut [T]) + Sync) {
-    const BLOCK: usize = 256;
+    let block = ROWS;
     let n = offset.len().saturating_sub(1);
-    let mut slices = Vec::with_capacity(n / BLOCK + 1);
+    let mut slices = Vec::with_capacity(n / block + 1);
     let mut rest: &mut [T] = data;
-    for b0 in (0..n).step_by(BLOCK) {
-        let b1 = (b0 + BLOCK).min(n);
+    for b0 in (0..n).step_by(block) {
+        let b1 = (b0 + block).min(n);
         let (head, tail) = rest.split_at_mut((offset[b1] - offset[b0]) as usize);
         slices.push((b0, b1, head));
         rest = tail;
@@ -273,10 +288,14 @@ mod tests {
         let q: Vec<Vector2<f64>> = (0..500).map(|_| Vector2::new(rnd() * 0.9 - 0.45, rnd() * 0.2 - 0.47)).collect();
         let radius = 0.013;
         let grid = Grid::new(Vector2::new(-0.46, -0.48), Vector2::new(0.46, -0.26), radius * 1.05);
-        let (_, perm) = CellList::build(&grid, &x).unwrap();
+        let (unsorted, perm) = CellList::build(&grid, &x).unwrap();
         let xs: Vec<_> = perm.iter().map(|&i| x[i as usize]).collect();
         let (cl, perm2) = CellList::build(&grid, &xs).unwrap();
         assert!(perm2.iter().enumerate().all(|(i, &p)| p as usize == i), "sorted input stays in place");
+        // Permuting the unsorted list gives the list of the sorted points, as the solver's
+        // rebuild relies on.
+        let moved = unsorted.permuted(&perm);
+        assert_eq!((&moved.start, &moved.cells), (&cl.start, &cl.cells));
         for (pts, same) in [(&xs, true), (&q, false)] {
             let nl = NeighbourList::build(&grid, &cl, &xs, pts, radius, same, &[0.0; 3]);
             let mut total = 0;

@@ -3,10 +3,8 @@
 use nalgebra::SVector;
 use rayon::prelude::*;
 
-/// `v[perm[i]]` for every i, in parallel (the same on any number of threads).
-fn gather<T: Copy + Send + Sync>(v: &[T], perm: &[u32]) -> Vec<T> {
-    perm.par_iter().with_min_len(2048).map(|&i| v[i as usize]).collect()
-}
+/// Particles per parallel piece of [`Particles::permute`] and [`Rates::permute`].
+const CHUNK: usize = 2048;
 
 /// Copies `src` into `dst` (same length) in parallel.
 fn copy<T: Copy + Send + Sync>(dst: &mut Vec<T>, src: &[T]) {
@@ -76,9 +74,17 @@ impl<const D: usize> Particles<D> {
     }
     /// Reorders every array by `perm` (new i = old perm\[i\]).
     pub fn permute(&mut self, perm: &[u32]) {
-        self.x = gather(&self.x, perm);
-        self.v = gather(&self.v, perm);
-        self.rho = gather(&self.rho, perm);
+        // The three arrays in one parallel pass (one fork-join rather than three).
+        let mut x = vec![SVector::zeros(); perm.len()];
+        let mut v = vec![SVector::zeros(); perm.len()];
+        let mut rho = vec![0.0; perm.len()];
+        (x.par_chunks_mut(CHUNK), v.par_chunks_mut(CHUNK), rho.par_chunks_mut(CHUNK), perm.par_chunks(CHUNK)).into_par_iter().for_each(|(x, v, rho, perm)| {
+            for (k, &i) in perm.iter().enumerate() {
+                let i = i as usize;
+                (x[k], v[k], rho[k]) = (self.x[i], self.v[i], self.rho[i]);
+            }
+        });
+        (self.x, self.v, self.rho) = (x, v, rho);
     }
     /// Copies another set of the same size into this one without reallocating.
     pub fn copy_from(&mut self, o: &Self) {
@@ -105,7 +111,15 @@ impl<const D: usize> Rates<D> {
     }
     /// Reorders by `perm`.
     pub fn permute(&mut self, perm: &[u32]) {
-        self.a = gather(&self.a, perm);
-        self.drho = gather(&self.drho, perm);
+        // Both arrays in one parallel pass.
+        let mut a = vec![SVector::zeros(); perm.len()];
+        let mut drho = vec![0.0; perm.len()];
+        (a.par_chunks_mut(CHUNK), drho.par_chunks_mut(CHUNK), perm.par_chunks(CHUNK)).into_par_iter().for_each(|(a, drho, perm)| {
+            for (k, &i) in perm.iter().enumerate() {
+                let i = i as usize;
+                (a[k], drho[k]) = (self.a[i], self.drho[i]);
+            }
+        });
+        (self.a, self.drho) = (a, drho);
     }
 }

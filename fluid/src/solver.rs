@@ -136,6 +136,17 @@ impl<const D: usize> Default for PairTerms<D> {
     }
 }
 
+/// Fluid particles per parallel piece of the gather. On two threads the loop ends when
+/// the last piece does, and the other thread waits for it: in 2D a particle's gather
+/// takes under a microsecond, so pieces of 32 keep that wait to some tens of microseconds
+/// a loop (128 left up to a tenth of a millisecond, twice per step), while the cost of a
+/// piece (a split and perhaps a steal) stays far below its work.
+const FLUID_PIECE: usize = 32;
+
+/// Wall particles per parallel piece of the wall-state loop (the 2850 walls of the 2D
+/// comparison row made 11 pieces of 256, so the loop's last piece was long).
+const WALL_PIECE: usize = 64;
+
 /// The sign of the pressure term of the pair's first (0) and second (1) particle.
 const SIDE_SIGN: [f64; 2] = [1.0, -1.0];
 
@@ -280,7 +291,7 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         let kernel = &self.kernel;
         let (wall_bc, walls_x, wf) = (&self.wall_bc, &self.walls_x, &self.wf);
         let rho0 = eos.rho0();
-        self.wall_state.par_iter_mut().with_min_len(256).enumerate().for_each(|(w, st)| {
+        self.wall_state.par_iter_mut().with_min_len(WALL_PIECE).enumerate().for_each(|(w, st)| {
             let xw = walls_x[w];
             let mut s = WallSums::<D>::default();
             for &f in wf.of(w) {
@@ -352,7 +363,7 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
             });
         }
         let (terms, slot) = (&self.pair_terms, &self.pair_slot);
-        (rates.a.par_iter_mut(), rates.drho.par_iter_mut(), self.qpart.par_iter_mut()).into_par_iter().with_min_len(128).enumerate().for_each(
+        (rates.a.par_iter_mut(), rates.drho.par_iter_mut(), self.qpart.par_iter_mut()).into_par_iter().with_min_len(FLUID_PIECE).enumerate().for_each(
             |(i, (ai, di, qi))| {
                 let (xi, vi, ri, pi) = (x[i], v[i], rho[i], p[i]);
                 let bi = bodies[i];
@@ -578,16 +589,20 @@ where
     /// Re-sorts the particles by cell (if `sort`) and rebuilds the neighbour lists from
     /// the positions `x_build` of the last sort.
     fn rebuild(&mut self, sort: bool) -> Result<(), FluidError> {
-        if sort {
-            let (_, perm) = CellList::build(&self.grid, self.fluid.x()).map_err(|i| self.escaped(i))?;
+        let cells = if sort {
+            let (unsorted, perm) = CellList::build(&self.grid, self.fluid.x()).map_err(|i| self.escaped(i))?;
             self.fluid.permute(&perm);
             self.rates.permute(&perm);
             self.x_build.clear();
             self.x_build.extend_from_slice(self.fluid.x());
             self.counters.rebuilds += 1;
-        }
+            // The sorted particles' cell list without binning them again: the same cells
+            // (each particle's, moved with it) and so the same cell starts.
+            unsorted.permuted(&perm)
+        } else {
+            CellList::build(&self.grid, &self.x_build).map_err(|i| self.escaped(i))?.0
+        };
         let reach = self.ctx.kernel.support() + self.ctx.set.skin;
-        let (cells, _) = CellList::build(&self.grid, &self.x_build).map_err(|i| self.escaped(i))?;
         let xb = &self.x_build;
         let per = &self.ctx.set.period;
         self.ctx.ff = NeighbourList::build(&self.grid, &cells, xb, xb, reach, true, per);
@@ -657,8 +672,9 @@ where
     pub fn time_step_limit(&self) -> (f64, &'static str) {
         let h = self.ctx.kernel.h();
         // Maxima are exact whatever the order: the same on any number of threads.
-        let vmax = self.fluid.v().par_iter().with_min_len(2048).map(|v| v.norm_squared()).reduce(|| 0.0, f64::max).sqrt();
-        let amax = self.rates.a.par_iter().with_min_len(2048).map(|a| a.norm_squared()).reduce(|| 0.0, f64::max).sqrt();
+        // Both in one parallel pass (one fork-join fewer per step).
+        let (v2, a2) = self.fluid.v().par_iter().zip(self.rates.a.par_iter()).with_min_len(2048).map(|(v, a)| (v.norm_squared(), a.norm_squared())).reduce(|| (0.0, 0.0), |p, q| (p.0.max(q.0), p.1.max(q.1)));
+        let (vmax, amax) = (v2.sqrt(), a2.sqrt());
         let mut best = (self.ctx.set.cfl * h / (self.ctx.eos.c0() + vmax), "acoustic CFL");
         let nu = self.ctx.viscosity.nu_for_time_step();
         if nu > 0.0 {
