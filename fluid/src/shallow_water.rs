@@ -133,12 +133,13 @@ use crate::liquid::{Liquid, LiquidVariable, RollKinematics};
 pub const DRY_DEPTH: f64 = 1e-6;
 
 /// A stage's dry cells (depth at most [`DRY_DEPTH`]): depth not below zero, no discharge.
+#[inline(always)]
 fn clean_dry(h: &mut [f64], q: &mut [f64]) {
+    // Both values computed and one selected, so that the loop vectorises.
     for (hi, qi) in h.iter_mut().zip(q.iter_mut()) {
-        if *hi <= DRY_DEPTH {
-            *hi = hi.max(0.0);
-            *qi = 0.0;
-        }
+        let dry = *hi <= DRY_DEPTH;
+        *hi = if dry { hi.max(0.0) } else { *hi };
+        *qi = if dry { 0.0 } else { *qi };
     }
 }
 /// Theta of the generalised minmod limiter (1 is minmod, 2 the monotonised central).
@@ -361,6 +362,7 @@ fn limit(a: f64, b: f64) -> f64 {
 
 /// HLL flux of shallow water with gravity `g` between (hl, ul) and (hr, ur); returns the
 /// mass and momentum fluxes and the largest wave speed.
+#[inline(always)]
 fn hll(g: f64, hl: f64, ul: f64, hr: f64, ur: f64) -> (f64, f64, f64) {
     if hl <= DRY_DEPTH && hr <= DRY_DEPTH {
         return (0.0, 0.0, 0.0);
@@ -560,6 +562,7 @@ impl ShallowWater {
         self.state_changed();
     }
 
+    #[inline(always)]
     fn bottom_coefficients(&self, h: f64) -> (f64, f64) {
         let (h0, dl, tab) = (&self.bottom_table.0, self.bottom_table.1, &self.bottom_table.2);
         if tab[0].0 == 0.0 {
@@ -577,6 +580,7 @@ impl ShallowWater {
     }
 
     /// The friction rates of every cell for the current state.
+    #[inline(always)]
     fn update_rates(&mut self) {
         if self.params.friction == SwFriction::None || self.rates_current {
             return;
@@ -602,6 +606,7 @@ impl ShallowWater {
     /// Loops over cells and faces in arrays without branches (ghost cells at the walls,
     /// both sides of every choice computed and one selected) so that they vectorise; the
     /// wall faces are done apart with [`hll`].
+    #[inline(always)]
     fn evaluate(&mut self, h: &[f64], hu: &[f64], kin: [f64; 3]) {
         self.evaluations += 1;
         self.refreshed_at = None;
@@ -712,6 +717,7 @@ impl ShallowWater {
 
     /// A Runge-Kutta step's end: the new state's dry cells cleaned, the implicit friction
     /// of the step's start rates over `dt`, the stage scratch `b` handed back.
+    #[inline(always)]
     fn end_step(&mut self, dt: f64, b: Vec<f64>) {
         clean_dry(&mut self.h, &mut self.hu);
         if self.params.friction != SwFriction::None {
@@ -726,25 +732,37 @@ impl ShallowWater {
     /// One SSP-RK3 step of `dt` from roll `kin(0)` to `kin(dt)`, then the implicit
     /// friction; the scratch must hold the rates of the current state under `kin(0)`
     /// (the friction rates are those of the step's start).
+    #[inline(always)]
     fn rk3(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
         let n = self.h.len();
         let mut b = std::mem::take(&mut self.stage);
         let [h0, q0, h1, q1, h2, q2] = stages(&mut b, &self.h, &self.hu);
-        for i in 0..n {
-            h1[i] = h0[i] + dt * self.s.rhs_h[i];
-            q1[i] = q0[i] + dt * self.s.rhs_hu[i];
+        // Every slice cut to n cells so that the loops carry no bounds checks and vectorise.
+        let (h0, q0, h1, q1, h2, q2) = (&h0[..n], &q0[..n], &mut h1[..n], &mut q1[..n], &mut h2[..n], &mut q2[..n]);
+        {
+            let (rh, rq) = (&self.s.rhs_h[..n], &self.s.rhs_hu[..n]);
+            for i in 0..n {
+                h1[i] = h0[i] + dt * rh[i];
+                q1[i] = q0[i] + dt * rq[i];
+            }
         }
         clean_dry(h1, q1);
         self.evaluate(h1, q1, kin(dt));
-        for i in 0..n {
-            h2[i] = 0.75 * h0[i] + 0.25 * (h1[i] + dt * self.s.rhs_h[i]);
-            q2[i] = 0.75 * q0[i] + 0.25 * (q1[i] + dt * self.s.rhs_hu[i]);
+        {
+            let (rh, rq) = (&self.s.rhs_h[..n], &self.s.rhs_hu[..n]);
+            for i in 0..n {
+                h2[i] = 0.75 * h0[i] + 0.25 * (h1[i] + dt * rh[i]);
+                q2[i] = 0.75 * q0[i] + 0.25 * (q1[i] + dt * rq[i]);
+            }
         }
         clean_dry(h2, q2);
         self.evaluate(h2, q2, kin(0.5 * dt));
-        for i in 0..n {
-            self.h[i] = (h0[i] + 2.0 * (h2[i] + dt * self.s.rhs_h[i])) / 3.0;
-            self.hu[i] = (q0[i] + 2.0 * (q2[i] + dt * self.s.rhs_hu[i])) / 3.0;
+        {
+            let (rh, rq, hn, qn) = (&self.s.rhs_h[..n], &self.s.rhs_hu[..n], &mut self.h[..n], &mut self.hu[..n]);
+            for i in 0..n {
+                hn[i] = (h0[i] + 2.0 * (h2[i] + dt * rh[i])) / 3.0;
+                qn[i] = (q0[i] + 2.0 * (q2[i] + dt * rq[i])) / 3.0;
+            }
         }
         self.end_step(dt, b);
     }
@@ -752,26 +770,37 @@ impl ShallowWater {
     /// One SSP-RK(3,2) step of `dt` (three forward-Euler stages of `dt / 2`, the last
     /// averaged with the start), then the implicit friction; the scratch as for
     /// [`Self::rk3`].
+    #[inline(always)]
     fn rk32(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
         let n = self.h.len();
         let half = 0.5 * dt;
         let mut b = std::mem::take(&mut self.stage);
         let [h0, q0, h1, q1, h2, q2] = stages(&mut b, &self.h, &self.hu);
-        for i in 0..n {
-            h1[i] = h0[i] + half * self.s.rhs_h[i];
-            q1[i] = q0[i] + half * self.s.rhs_hu[i];
+        let (h0, q0, h1, q1, h2, q2) = (&h0[..n], &q0[..n], &mut h1[..n], &mut q1[..n], &mut h2[..n], &mut q2[..n]);
+        {
+            let (rh, rq) = (&self.s.rhs_h[..n], &self.s.rhs_hu[..n]);
+            for i in 0..n {
+                h1[i] = h0[i] + half * rh[i];
+                q1[i] = q0[i] + half * rq[i];
+            }
         }
         clean_dry(h1, q1);
         self.evaluate(h1, q1, kin(half));
-        for i in 0..n {
-            h2[i] = h1[i] + half * self.s.rhs_h[i];
-            q2[i] = q1[i] + half * self.s.rhs_hu[i];
+        {
+            let (rh, rq) = (&self.s.rhs_h[..n], &self.s.rhs_hu[..n]);
+            for i in 0..n {
+                h2[i] = h1[i] + half * rh[i];
+                q2[i] = q1[i] + half * rq[i];
+            }
         }
         clean_dry(h2, q2);
         self.evaluate(h2, q2, kin(dt));
-        for i in 0..n {
-            self.h[i] = (h0[i] + 2.0 * (h2[i] + half * self.s.rhs_h[i])) / 3.0;
-            self.hu[i] = (q0[i] + 2.0 * (q2[i] + half * self.s.rhs_hu[i])) / 3.0;
+        {
+            let (rh, rq, hn, qn) = (&self.s.rhs_h[..n], &self.s.rhs_hu[..n], &mut self.h[..n], &mut self.hu[..n]);
+            for i in 0..n {
+                hn[i] = (h0[i] + 2.0 * (h2[i] + half * rh[i])) / 3.0;
+                qn[i] = (q0[i] + 2.0 * (q2[i] + half * rq[i])) / 3.0;
+            }
         }
         self.end_step(dt, b);
     }
@@ -781,6 +810,7 @@ impl ShallowWater {
     /// after each step with the scratch evaluated at the new state under `kin(tau)`.
     /// `fresh`: the last evaluation ([`Self::refresh`]) was of the current state under
     /// `kin(0)`.
+    #[inline(always)]
     pub fn advance(&mut self, dt: f64, kin: impl Fn(f64) -> [f64; 3], fresh: bool, mut on_step: impl FnMut(&Self, f64)) -> usize {
         let mut tau = 0.0;
         let mut steps = 0;
@@ -813,6 +843,7 @@ impl ShallowWater {
     /// Evaluates the scratch at the current state under `kin` (for [`Self::moment`]).
     /// A refresh of the state and the roll (bit for bit) of the last refresh, with no
     /// step or other evaluation between, finds the scratch already evaluated.
+    #[inline(always)]
     pub fn refresh(&mut self, kin: [f64; 3]) {
         let bits = kin.map(f64::to_bits);
         if self.refreshed_at == Some(bits) {
@@ -830,22 +861,67 @@ impl ShallowWater {
     /// The liquid's moment on the tank about O, full depth \[N m\]: bottom pressure, side
     /// walls, bottom shear and front/back wall friction, for the state and the roll `kin`
     /// of the last evaluation ([`Self::refresh`] or a step).
+    #[inline(always)]
     pub fn moment(&self, kin: [f64; 3]) -> f64 {
+        self.moment_and_weight(kin).0
+    }
+
+    /// The moment of the liquid's weight about O at roll `phi` \[N m\] (the reconstructed
+    /// depths of the last evaluation).
+    #[inline(always)]
+    pub fn weight_moment(&self, phi: f64) -> f64 {
+        let (xh, hh, h1) = self.weight_sums();
+        self.weight_from(phi, xh, hh, h1)
+    }
+
+    /// The sums of [`Self::weight_moment`]: of `x h`, `h^2` and `h` with the
+    /// reconstruction's parts.
+    #[inline(always)]
+    fn weight_sums(&self) -> (f64, f64, f64) {
+        let dx = self.dx;
+        let (mut xh, mut hh, mut h1) = (0.0, 0.0, 0.0);
+        for i in 0..self.h.len() {
+            let (x, h, dh) = (self.x[i], self.h[i], self.s.dh[i]);
+            xh += x * h + dh * dx / 12.0;
+            hh += h * h + dh * dh / 12.0;
+            h1 += h;
+        }
+        (xh, hh, h1)
+    }
+
+    #[inline(always)]
+    fn weight_from(&self, phi: f64, xh: f64, hh: f64, h1: f64) -> f64 {
+        let p = &self.params;
+        p.rho * p.g * p.depth * self.dx * (-phi.cos() * xh + phi.sin() * (p.bottom * h1 + 0.5 * hh))
+    }
+
+    /// [`Self::moment`] under `kin` and [`Self::weight_moment`] at `kin[0]` in one pass
+    /// over the cells (each sum taken in the same order as apart, so the same values).
+    #[inline(always)]
+    pub fn moment_and_weight(&self, kin: [f64; 3]) -> (f64, f64) {
         let p = &self.params;
         let (phi, w, a) = (kin[0], kin[1], kin[2]);
         let gn = p.g * phi.cos();
         let (dx, yb, s) = (self.dx, p.bottom, &self.s);
+        let n = self.h.len();
+        let (xs, hs, dhs, qs) = (&self.x[..n], &self.h[..n], &s.dh[..n], &self.hu[..n]);
         let (mut m1, mut m2, mut m3, mut shear) = (0.0, 0.0, 0.0, 0.0);
-        for i in 0..self.h.len() {
-            let (x, h, dh) = (self.x[i], self.h[i], s.dh[i]);
+        let (mut hh, mut h1) = (0.0, 0.0);
+        for i in 0..n {
+            let (x, h, dh) = (xs[i], hs[i], dhs[i]);
             m1 += x * h + dh * dx / 12.0;
             m2 += x * x * h + h * dx * dx / 12.0 + x * dh * dx / 6.0;
-            m3 += x * (2.0 * w * self.hu[i] - 0.5 * w * w * h * h);
-            if p.friction != SwFriction::None {
-                let r = &self.rates[i];
-                let acc = s.rhs_hu[i]; // h a, after the added mass
-                let fb = r.damp_bottom * self.hu[i];
-                let fw = r.damp_walls * self.hu[i];
+            m3 += x * (2.0 * w * qs[i] - 0.5 * w * w * h * h);
+            hh += h * h + dh * dh / 12.0;
+            h1 += h;
+        }
+        if p.friction != SwFriction::None {
+            let (rates, acc) = (&self.rates[..n], &s.rhs_hu[..n]);
+            for i in 0..n {
+                let (h, r) = (hs[i], &rates[i]);
+                let acc = acc[i]; // h a, after the added mass
+                let fb = r.damp_bottom * qs[i];
+                let fw = r.damp_walls * qs[i];
                 // The added-mass parts in proportion to the walls' shares.
                 let (mb, mw) = (r.mass_bottom, r.mass - r.mass_bottom);
                 shear += -yb * (fb + mb * acc) - (yb + 0.5 * h) * (fw + mw * acc);
@@ -856,29 +932,15 @@ impl ShallowWater {
         let restore = (1.0 - self.alpha) * gn * 0.5;
         let (hl, hr) = (s.wall_h[0], s.wall_h[1]);
         let fl = s.fm[0] + restore * hl * hl;
-        let fr = s.fm[self.h.len()] + restore * hr * hr;
+        let fr = s.fm[n] + restore * hr * hr;
         let walls = -(yb + hr / 3.0) * fr + (yb + hl / 3.0) * fl;
-        p.rho * p.depth * (bottom + walls + shear * dx)
-    }
-
-    /// The moment of the liquid's weight about O at roll `phi` \[N m\] (the reconstructed
-    /// depths of the last evaluation).
-    pub fn weight_moment(&self, phi: f64) -> f64 {
-        let p = &self.params;
-        let (dx, yb) = (self.dx, p.bottom);
-        let (mut xh, mut hh, mut h1) = (0.0, 0.0, 0.0);
-        for i in 0..self.h.len() {
-            let (x, h, dh) = (self.x[i], self.h[i], self.s.dh[i]);
-            xh += x * h + dh * dx / 12.0;
-            hh += h * h + dh * dh / 12.0;
-            h1 += h;
-        }
-        p.rho * p.g * p.depth * dx * (-phi.cos() * xh + phi.sin() * (yb * h1 + 0.5 * hh))
+        (p.rho * p.depth * (bottom + walls + shear * dx), self.weight_from(phi, m1, hh, h1))
     }
 
     /// The liquid's angular momentum about O at roll rate `w`, of the rotation and the
     /// horizontal velocity (the vertical velocity's part is
     /// [`Self::vertical_angular_momentum`]) \[kg m^2/s\].
+    #[inline(always)]
     pub fn angular_momentum(&self, w: f64) -> f64 {
         let p = &self.params;
         let (dx, yb) = (self.dx, p.bottom);
@@ -894,6 +956,7 @@ impl ShallowWater {
 
     /// The part of [`Self::angular_momentum`] carried by the vertical velocity, `rho b int x v
     /// dA` \[kg m^2/s\]: the hydrostatic pressure does not see its rate.
+    #[inline(always)]
     pub fn vertical_angular_momentum(&self) -> f64 {
         let p = &self.params;
         let dx = self.dx;
@@ -1022,36 +1085,19 @@ impl ShallowWaterLiquid {
     }
 }
 
-impl Liquid for ShallowWaterLiquid {
-    type State = ShallowWaterState;
+impl ShallowWaterLiquid {
+    /// [`Liquid::advance`] compiled for AVX2, with the whole step inlined: four lanes
+    /// where the portable build has two, the same operations in the same order (no fused
+    /// multiply-add), so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn advance_avx2(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
+        self.advance_body(t, dt, kinematics)
+    }
 
-    fn model_name(&self) -> &'static str {
-        "shallow_water"
-    }
-    fn variables(&self) -> &[LiquidVariable] {
-        &SW_VARIABLES
-    }
-    fn variable(&self, index: usize) -> f64 {
-        let k = self.state.kinematics;
-        match index {
-            0 => self.model.depths().last().copied().unwrap_or(0.0) + 0.5 * self.model.s.dh.last().copied().unwrap_or(0.0) - self.model.params.fill,
-            1 => self.state.work,
-            2 => self.model.energy(k[0], k[1]),
-            3 => self.state.angular_momentum,
-            4 => self.state.balance,
-            5 => self.state.step_mean,
-            6 => self.model.depths().iter().copied().fold(f64::INFINITY, f64::min),
-            7 => self.state.substeps,
-            8 => self.model.mass(),
-            _ => self.step_evaluations as f64,
-        }
-    }
-    fn initialize(&mut self, t0: f64, kinematics: [f64; 3]) -> Result<(), FluidError> {
-        self.model.rest_at(kinematics[0]);
-        self.initialize_from_state(t0, kinematics);
-        Ok(())
-    }
-    fn advance(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
+    /// The coupling step of [`Liquid::advance`].
+    #[inline(always)]
+    fn advance_body(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
         if dt <= 0.0 {
             return Ok(());
         }
@@ -1070,7 +1116,7 @@ impl Liquid for ShallowWaterLiquid {
             true,
             |m, tau| {
                 let k = kinematics.at(tau);
-                let (q, g) = (m.moment(k), m.weight_moment(k[0]));
+                let (q, g) = m.moment_and_weight(k);
                 let h = tau - last_tau;
                 impulse += 0.5 * h * (last_q + q);
                 work += 0.5 * h * (last_q * last_w + q * k[1]);
@@ -1107,6 +1153,45 @@ impl Liquid for ShallowWaterLiquid {
         self.step_evaluations = self.model.evaluations() - evaluations0;
         self.sync();
         Ok(())
+    }
+}
+
+impl Liquid for ShallowWaterLiquid {
+    type State = ShallowWaterState;
+
+    fn model_name(&self) -> &'static str {
+        "shallow_water"
+    }
+    fn variables(&self) -> &[LiquidVariable] {
+        &SW_VARIABLES
+    }
+    fn variable(&self, index: usize) -> f64 {
+        let k = self.state.kinematics;
+        match index {
+            0 => self.model.depths().last().copied().unwrap_or(0.0) + 0.5 * self.model.s.dh.last().copied().unwrap_or(0.0) - self.model.params.fill,
+            1 => self.state.work,
+            2 => self.model.energy(k[0], k[1]),
+            3 => self.state.angular_momentum,
+            4 => self.state.balance,
+            5 => self.state.step_mean,
+            6 => self.model.depths().iter().copied().fold(f64::INFINITY, f64::min),
+            7 => self.state.substeps,
+            8 => self.model.mass(),
+            _ => self.step_evaluations as f64,
+        }
+    }
+    fn initialize(&mut self, t0: f64, kinematics: [f64; 3]) -> Result<(), FluidError> {
+        self.model.rest_at(kinematics[0]);
+        self.initialize_from_state(t0, kinematics);
+        Ok(())
+    }
+    fn advance(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has just been found to have AVX2.
+            return unsafe { self.advance_avx2(t, dt, kinematics) };
+        }
+        self.advance_body(t, dt, kinematics)
     }
     fn time(&self) -> f64 {
         self.state.t

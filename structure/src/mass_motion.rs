@@ -111,6 +111,8 @@ pub struct Tabulated {
     xi: Vec<f64>,
     xi_dot: Vec<f64>,
     xi_ddot: Vec<f64>,
+    /// Rows per second on average, for a first guess of a time's row.
+    rate: f64,
 }
 
 impl Tabulated {
@@ -131,7 +133,22 @@ impl Tabulated {
                 });
             }
         }
-        Ok(Self { t, xi, xi_dot, xi_ddot })
+        let rate = (n - 1) as f64 / (t[n - 1] - t[0]);
+        Ok(Self { t, xi, xi_dot, xi_ddot, rate })
+    }
+
+    /// The index `i` of the interval `[t_i, t_{i+1})` holding `t` (`t_0 < t < t_{n-1}`):
+    /// the row a uniform spacing predicts when it holds `t` (a measured record's rows
+    /// are evenly spaced), else a binary search; the same index either way.
+    fn interval(&self, t: f64) -> usize {
+        let last = self.t.len() - 2;
+        let guess = (((t - self.t[0]) * self.rate) as usize).min(last);
+        for i in [guess, guess.saturating_sub(1), (guess + 1).min(last)] {
+            if self.t[i] <= t && t < self.t[i + 1] {
+                return i;
+            }
+        }
+        self.t.partition_point(|&ti| ti <= t) - 1
     }
 
     /// Reads a comma-separated table with a header row, taking the named columns.
@@ -163,7 +180,9 @@ impl Tabulated {
 /// does not increase, fewer than two rows.
 pub fn read_csv_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, StructureError> {
     let file = std::fs::File::open(path).map_err(|source| StructureError::Io { path: path.to_path_buf(), source })?;
-    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(std::io::BufReader::new(file));
+    // The header trimmed by the reader; each value trimmed as it is read, into one
+    // record reused for every row (trimming whole records would copy each of them).
+    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::Headers).from_reader(std::io::BufReader::new(file));
     let table_err = |line: u64, message: String| StructureError::Table { path: path.to_path_buf(), line, message };
     let headers = rdr.headers().map_err(|e| table_err(1, e.to_string()))?.clone();
     let mut idx = Vec::with_capacity(names.len());
@@ -174,14 +193,18 @@ pub fn read_csv_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, St
         idx.push(i);
     }
     let mut out = vec![Vec::new(); names.len()];
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
+    let mut rec = csv::StringRecord::new();
+    loop {
+        let more = rdr.read_record(&mut rec).map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
             table_err(line, e.to_string())
         })?;
+        if !more {
+            break;
+        }
         let line = rec.position().map_or(0, |p| p.line());
         for (k, &i) in idx.iter().enumerate() {
-            let field = rec.get(i).unwrap_or("");
+            let field = rec.get(i).unwrap_or("").trim();
             let v: f64 = field
                 .parse()
                 .map_err(|_| table_err(line, format!("column `{}`: `{field}` is not a number", names[k])))?;
@@ -221,7 +244,7 @@ impl MassMotion for Tabulated {
             return MassState { xi: self.xi[n - 1], xi_dot: 0.0, xi_ddot: 0.0 };
         }
         // Index of the interval [t_i, t_{i+1}) holding t.
-        let i = self.t.partition_point(|&ti| ti <= t) - 1;
+        let i = self.interval(t);
         let h = self.t[i + 1] - self.t[i];
         let s = (t - self.t[i]) / h;
         let xi = hermite(s, self.xi[i], h * self.xi_dot[i], self.xi[i + 1], h * self.xi_dot[i + 1]);
@@ -266,6 +289,26 @@ mod tests {
         }
         assert_eq!(tab.at(5.0), MassState { xi: 1.0, xi_dot: 0.0, xi_ddot: 0.0 });
         assert_eq!(tab.at(-1.0).xi, 0.0);
+    }
+
+    #[test]
+    fn interval_is_the_binary_search_s_on_even_and_uneven_tables() {
+        // An even 1 kHz record and a table whose spacing grows: the first guess and the
+        // binary search must name the same interval for every time, grid points included.
+        let even: Vec<f64> = (0..2001).map(|i| i as f64 * 1e-3).collect();
+        let uneven: Vec<f64> = (0..300).map(|i| (i as f64).powf(1.7) * 1e-3).collect();
+        for t in [even, uneven] {
+            let n = t.len();
+            let z = vec![0.0; n];
+            let tab = Tabulated::from_columns(t.clone(), z.clone(), z.clone(), z).unwrap();
+            let (t0, t1) = (t[0], t[n - 1]);
+            let mut queries: Vec<f64> = t[1..n - 1].to_vec();
+            queries.extend((1..5000).map(|k| t0 + (t1 - t0) * k as f64 / 5000.0));
+            for q in queries {
+                let expect = t.partition_point(|&ti| ti <= q) - 1;
+                assert_eq!(tab.interval(q), expect, "t = {q}");
+            }
+        }
     }
 
     #[test]
