@@ -1226,3 +1226,47 @@ fn stages<'a>(b: &'a mut Vec<f64>, h: &[f64], hu: &[f64]) -> [&'a mut [f64]; 6] 
     out
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2-compiled step and the portable one give the same bits: from rest at
+    /// 0.3 rad (the raised end's bottom dry), rolled 0.1 rad about it at the first mode's
+    /// frequency,
+    /// with each friction law and each time scheme, over 1.5 s of 2 ms coupling steps.
+    #[test]
+    fn the_avx2_step_is_the_portable_step_to_the_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::is_x86_feature_detected!("avx2") {
+            eprintln!("this CPU has no AVX2: the portable step is the only one");
+            return;
+        }
+        for (friction, time_scheme) in [
+            (SwFriction::Laminar, SwTimeScheme::SspRk3),
+            (SwFriction::Turbulent, SwTimeScheme::SspRk3),
+            (SwFriction::None, SwTimeScheme::SspRk32),
+        ] {
+            let params = ShallowWaterParams { friction, time_scheme, ..Default::default() };
+            let (mut fast, mut portable) = (ShallowWaterLiquid::new(params).unwrap(), ShallowWaterLiquid::new(params).unwrap());
+            let (dt, w) = (0.002, 3.26);
+            let roll = |t: f64| [0.3 + 0.1 * (w * t).sin(), 0.1 * w * (w * t).cos(), -0.1 * w * w * (w * t).sin()];
+            fast.initialize(0.0, roll(0.0)).unwrap();
+            portable.initialize(0.0, roll(0.0)).unwrap();
+            let mut dried = false;
+            for k in 0..750 {
+                let t = k as f64 * dt;
+                let (a, b) = (roll(t), roll(t + dt));
+                let kin = RollKinematics { value: a, slope: [0, 1, 2].map(|i| (b[i] - a[i]) / dt) };
+                fast.advance(t, dt, kin).unwrap();
+                portable.advance_body(t, dt, kin).unwrap();
+                assert_eq!(fast.moment().to_bits(), portable.moment().to_bits(), "{friction:?} {time_scheme:?}: Q at {t}");
+                dried |= fast.model().depths().iter().any(|&h| h <= DRY_DEPTH);
+            }
+            let bits = |l: &ShallowWaterLiquid| l.model().depths().iter().chain(l.model().discharges()).map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&portable), "{friction:?} {time_scheme:?}");
+            assert!(fast.model().evaluations() > 2000, "{}", fast.model().evaluations());
+            assert!(dried, "{friction:?} {time_scheme:?}: the bottom never came dry");
+        }
+    }
+}
