@@ -507,15 +507,16 @@ where
             lo = lo.inf(p);
             hi = hi.sup(p);
         }
-        if D == 3 {
-            // A periodic coordinate's images of a query lie up to the search radius
-            // beyond the domain: the grid must hold them whatever the walls span.
-            let o = period_origin(&set);
-            for k in 0..D {
-                if set.period[k] > 0.0 {
-                    lo[k] = lo[k].min(o[k] - reach);
-                    hi[k] = hi[k].max(o[k] + set.period[k] + reach);
-                }
+        // A periodic coordinate's images of a query lie up to the search radius beyond
+        // the domain: the grid must hold them whatever the walls span (in 2D too: the
+        // channel's walls, along x only, start half a cell short of the seam, so images
+        // of particles near its right end fell outside the grid and their neighbours
+        // across the seam went unseen while those neighbours saw them).
+        let o = period_origin(&set);
+        for k in 0..D {
+            if set.period[k] > 0.0 {
+                lo[k] = lo[k].min(o[k] - reach);
+                hi[k] = hi[k].max(o[k] + set.period[k] + reach);
             }
         }
         let grid = Grid::new(lo, hi, reach);
@@ -1066,5 +1067,55 @@ impl<'de, const D: usize> serde::Deserialize<'de> for SolverState<D> {
             }
         }
         deserializer.deserialize_bytes(Bytes::<D>)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{SphConfig, Tank};
+
+    /// The pairs within the support that one particle's list holds and the other's
+    /// does not (the fluid-fluid lists must be symmetric).
+    fn one_sided_pairs<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, V: Viscosity<D>, W: WallBoundary<D>, I: Integrator<D>>(
+        s: &Solver<D, K, E, Dd, V, W, I>,
+    ) -> usize {
+        let (x, per) = (s.fluid.x(), &s.ctx.set.period);
+        let s2 = s.ctx.kernel.support().powi(2);
+        let ff = &s.ctx.ff;
+        let mut missing = 0;
+        for i in 0..x.len() {
+            for &j in ff.of(i) {
+                let j = j as usize;
+                if image(x[i] - x[j], per).norm_squared() < s2 && !ff.of(j).contains(&(i as u32)) {
+                    missing += 1;
+                }
+            }
+        }
+        missing
+    }
+
+    /// A 2D channel periodic along x: a particle near the right end finds its neighbours
+    /// across the seam (their images at `x - L`) as they find it, for several channel
+    /// lengths and smoothing lengths, with every particle near the seam on both sides.
+    #[test]
+    fn periodic_channel_lists_are_symmetric_across_the_seam() {
+        for (length, h_over_dx) in [(0.012, 1.3), (0.012, 1.6), (0.0135, 2.0), (0.02, 1.6)] {
+            let cfg = SphConfig {
+                tank: Tank { length, height: 0.02, bottom: 0.0 },
+                fill: 0.02,
+                periodic_x: true,
+                gravity: 0.0,
+                dx: 0.001,
+                h_over_dx,
+                c0: 1.0,
+                ..Default::default()
+            };
+            let s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
+            let x = s.fluid.x();
+            let near = |a: f64| x.iter().filter(|p| (p[0] - a).abs() < 2.0 * cfg.h()).count();
+            assert!(near(cfg.tank.lo().x) > 0 && near(cfg.tank.lo().x + length) > 0);
+            assert_eq!(one_sided_pairs(&s), 0, "L = {length}, h = {h_over_dx} dx");
+        }
     }
 }

@@ -62,6 +62,6 @@ fn channel_flow_with_depth_friction_matches_the_exact_solution() {
             poiseuille_centre,
             100.0 * worst
         );
-        assert!(worst < 0.02, "t = {t} s: worst velocity error {:.2}%", 100.0 * worst);
+        assert!(worst < 0.01, "t = {t} s: worst velocity error {:.2}%", 100.0 * worst);
     }
 }

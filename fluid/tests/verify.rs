@@ -350,7 +350,7 @@ fn dam_break_front_follows_the_experiment() {
 /// (nu = 7.4e-4 m^2/s), started from rest, in a channel periodic along x, H = 20 mm,
 /// 20 particles across. Exact start-up solution:
 /// `u = f/(2 nu) y (H - y) - sum_{n odd} 4 f H^2 / (nu pi^3 n^3) sin(n pi y / H) exp(-n^2 pi^2 nu t / H^2)`.
-/// Every particle's velocity within 2% of the centre-line velocity of the exact profile,
+/// Every particle's velocity within 1% of the centre-line velocity of the exact profile,
 /// during the start-up (t = 0.1 s) and at steady state (t = 1 s).
 #[test]
 fn poiseuille_start_up_at_glycerin_viscosity() {
@@ -382,6 +382,6 @@ fn poiseuille_start_up_at_glycerin_viscosity() {
         }
         let centre = exact(0.5 * hh, t);
         eprintln!("Poiseuille t = {t} s: centre-line exact {centre:.5} m/s, worst particle error {:.2}% of u_max", 100.0 * worst);
-        assert!(worst < 0.02, "t = {t} s: worst velocity error {:.2}% of u_max", 100.0 * worst);
+        assert!(worst < 0.01, "t = {t} s: worst velocity error {:.2}% of u_max", 100.0 * worst);
     }
 }
