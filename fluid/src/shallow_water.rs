@@ -863,65 +863,21 @@ impl ShallowWater {
     /// of the last evaluation ([`Self::refresh`] or a step).
     #[inline(always)]
     pub fn moment(&self, kin: [f64; 3]) -> f64 {
-        self.moment_and_weight(kin).0
-    }
-
-    /// The moment of the liquid's weight about O at roll `phi` \[N m\] (the reconstructed
-    /// depths of the last evaluation).
-    #[inline(always)]
-    pub fn weight_moment(&self, phi: f64) -> f64 {
-        let (xh, hh, h1) = self.weight_sums();
-        self.weight_from(phi, xh, hh, h1)
-    }
-
-    /// The sums of [`Self::weight_moment`]: of `x h`, `h^2` and `h` with the
-    /// reconstruction's parts.
-    #[inline(always)]
-    fn weight_sums(&self) -> (f64, f64, f64) {
-        let dx = self.dx;
-        let (mut xh, mut hh, mut h1) = (0.0, 0.0, 0.0);
-        for i in 0..self.h.len() {
-            let (x, h, dh) = (self.x[i], self.h[i], self.s.dh[i]);
-            xh += x * h + dh * dx / 12.0;
-            hh += h * h + dh * dh / 12.0;
-            h1 += h;
-        }
-        (xh, hh, h1)
-    }
-
-    #[inline(always)]
-    fn weight_from(&self, phi: f64, xh: f64, hh: f64, h1: f64) -> f64 {
-        let p = &self.params;
-        p.rho * p.g * p.depth * self.dx * (-phi.cos() * xh + phi.sin() * (p.bottom * h1 + 0.5 * hh))
-    }
-
-    /// [`Self::moment`] under `kin` and [`Self::weight_moment`] at `kin[0]` in one pass
-    /// over the cells (each sum taken in the same order as apart, so the same values).
-    #[inline(always)]
-    pub fn moment_and_weight(&self, kin: [f64; 3]) -> (f64, f64) {
         let p = &self.params;
         let (phi, w, a) = (kin[0], kin[1], kin[2]);
         let gn = p.g * phi.cos();
         let (dx, yb, s) = (self.dx, p.bottom, &self.s);
-        let n = self.h.len();
-        let (xs, hs, dhs, qs) = (&self.x[..n], &self.h[..n], &s.dh[..n], &self.hu[..n]);
         let (mut m1, mut m2, mut m3, mut shear) = (0.0, 0.0, 0.0, 0.0);
-        let (mut hh, mut h1) = (0.0, 0.0);
-        for i in 0..n {
-            let (x, h, dh) = (xs[i], hs[i], dhs[i]);
+        for i in 0..self.h.len() {
+            let (x, h, dh) = (self.x[i], self.h[i], s.dh[i]);
             m1 += x * h + dh * dx / 12.0;
             m2 += x * x * h + h * dx * dx / 12.0 + x * dh * dx / 6.0;
-            m3 += x * (2.0 * w * qs[i] - 0.5 * w * w * h * h);
-            hh += h * h + dh * dh / 12.0;
-            h1 += h;
-        }
-        if p.friction != SwFriction::None {
-            let (rates, acc) = (&self.rates[..n], &s.rhs_hu[..n]);
-            for i in 0..n {
-                let (h, r) = (hs[i], &rates[i]);
-                let acc = acc[i]; // h a, after the added mass
-                let fb = r.damp_bottom * qs[i];
-                let fw = r.damp_walls * qs[i];
+            m3 += x * (2.0 * w * self.hu[i] - 0.5 * w * w * h * h);
+            if p.friction != SwFriction::None {
+                let r = &self.rates[i];
+                let acc = s.rhs_hu[i]; // h a, after the added mass
+                let fb = r.damp_bottom * self.hu[i];
+                let fw = r.damp_walls * self.hu[i];
                 // The added-mass parts in proportion to the walls' shares.
                 let (mb, mw) = (r.mass_bottom, r.mass - r.mass_bottom);
                 shear += -yb * (fb + mb * acc) - (yb + 0.5 * h) * (fw + mw * acc);
@@ -932,9 +888,25 @@ impl ShallowWater {
         let restore = (1.0 - self.alpha) * gn * 0.5;
         let (hl, hr) = (s.wall_h[0], s.wall_h[1]);
         let fl = s.fm[0] + restore * hl * hl;
-        let fr = s.fm[n] + restore * hr * hr;
+        let fr = s.fm[self.h.len()] + restore * hr * hr;
         let walls = -(yb + hr / 3.0) * fr + (yb + hl / 3.0) * fl;
-        (p.rho * p.depth * (bottom + walls + shear * dx), self.weight_from(phi, m1, hh, h1))
+        p.rho * p.depth * (bottom + walls + shear * dx)
+    }
+
+    /// The moment of the liquid's weight about O at roll `phi` \[N m\] (the reconstructed
+    /// depths of the last evaluation).
+    #[inline(always)]
+    pub fn weight_moment(&self, phi: f64) -> f64 {
+        let p = &self.params;
+        let (dx, yb) = (self.dx, p.bottom);
+        let (mut xh, mut hh, mut h1) = (0.0, 0.0, 0.0);
+        for i in 0..self.h.len() {
+            let (x, h, dh) = (self.x[i], self.h[i], self.s.dh[i]);
+            xh += x * h + dh * dx / 12.0;
+            hh += h * h + dh * dh / 12.0;
+            h1 += h;
+        }
+        p.rho * p.g * p.depth * dx * (-phi.cos() * xh + phi.sin() * (yb * h1 + 0.5 * hh))
     }
 
     /// The liquid's angular momentum about O at roll rate `w`, of the rotation and the
@@ -1116,7 +1088,7 @@ impl ShallowWaterLiquid {
             true,
             |m, tau| {
                 let k = kinematics.at(tau);
-                let (q, g) = m.moment_and_weight(k);
+                let (q, g) = (m.moment(k), m.weight_moment(k[0]));
                 let h = tau - last_tau;
                 impulse += 0.5 * h * (last_q + q);
                 work += 0.5 * h * (last_q * last_w + q * k[1]);
