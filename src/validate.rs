@@ -71,6 +71,21 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
 
 const STORED_SOURCE: &str = "docs/results/benchmark.md (slosh benchmark spheric9, 2026-12-13)";
 
+/// The inputs the 2D SPH (with the wall friction, 12 across) is spot-checked on, by the
+/// role of the cheap models' sample with the same overrides.
+const SPH_INPUT_ROLES: [&str; 5] = ["fill+", "fill-", "visc+", "visc-", "rig_fitted"];
+
+/// 2D SPH spot-checks of the inputs (12 across, the wall friction on; one input moved at a
+/// time, the overrides of the cheap models' sample of the same role): role, max |phi| 0-20
+/// and 0-30 s, RMS vs the measured water roll 0-30 s, and where the run is recorded.
+fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
+    const IDENTIFY: &str = "docs/results/identify.md (the water case with the fitted rig K_df, B_phi, I0+S_G, 2026-12-13)";
+    match (liquid, model) {
+        ("water", "sph") => vec![("rig_fitted", Some(9.05), Some(10.95), Some(2.20), IDENTIFY)],
+        _ => vec![],
+    }
+}
+
 /// Figures of a sample taken from a stored result instead of a run.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Stored {
@@ -245,9 +260,10 @@ fn model_overrides(liquid: &str, model: &str) -> Vec<String> {
     match model {
         "linear" => vec![format!("fluid.liquid=\"{liquid}\"")],
         "sph_nofriction" => vec!["fluid.depth_friction={\"enabled\":false}".into()],
+        // The `3d` preset: every wall particle kept (the coupled water splashes past
+        // 0.3 m above the bottom at 8 s), no depth friction (the walls are real).
         "sph3d" => vec![
             "fluid.dimension=3".into(),
-            "fluid.wall_reach=0.3".into(),
             "fluid.depth_friction={\"enabled\":false}".into(),
             "fluid.resolution={\"particles_across_depth\":8}".into(),
         ],
@@ -424,22 +440,35 @@ pub fn plan(s: &Settings) -> Result<Plan> {
                 // unless --sph run: 36 and 48 across are hours each on two cores.
                 samples.push(mk(&role, extra.clone(), Some(*h), "empty_nominal", runs, st));
             }
-            if sph {
-                continue; // the inputs' effects come from the cheap models (docs/validation.md)
-            }
+            // The inputs moved one at a time: (role, overrides, its empty tank).
+            let mut inputs: Vec<(String, Vec<String>, String)> = Vec::new();
             for (sign, tag) in [(1.0, '+'), (-1.0, '-')] {
-                samples.push(mk(&format!("fill{tag}"), vec![format!("fluid.tank.fill={}", 0.092 + sign * FILL_U_M)], None, "empty_nominal", true, None));
-                samples.push(mk(
-                    &format!("visc{tag}"),
+                inputs.push((format!("fill{tag}"), vec![format!("fluid.tank.fill={}", 0.092 + sign * FILL_U_M)], "empty_nominal".into()));
+                inputs.push((
+                    format!("visc{tag}"),
                     vec![format!("fluid.liquid={{\"density\":{rho},\"dynamic_viscosity\":{}}}", mu * (1.0 + sign * u_mu))],
-                    None,
-                    "empty_nominal",
-                    true,
-                    None,
+                    "empty_nominal".into(),
                 ));
             }
             for (tag, o) in variants.iter().skip(1) {
-                samples.push(mk(tag, o.clone(), None, &format!("empty_{tag}"), true, None));
+                inputs.push((tag.clone(), o.clone(), format!("empty_{tag}")));
+            }
+            if sph {
+                // The inputs' effects come from the cheap models (docs/validation.md); the
+                // 2D SPH with the friction is spot-checked on a few of them, each listed
+                // (a job for `--write-jobs`, run with `--sph run`) and taken from its stored
+                // run where one exists.
+                if model == "sph" {
+                    let spots = stored_sph_inputs(liquid, model);
+                    for (role, extra, empty) in inputs.iter().filter(|i| SPH_INPUT_ROLES.contains(&i.0.as_str())) {
+                        let st = spots.iter().find(|r| r.0 == role).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: r.4.into() });
+                        samples.push(mk(role, extra.clone(), None, empty, runs, st));
+                    }
+                }
+                continue;
+            }
+            for (role, extra, empty) in &inputs {
+                samples.push(mk(role, extra.clone(), None, empty, true, None));
             }
             if let Some(c) = &calibration {
                 let f = friction_factor_for(liquid, c.friction_factor);
@@ -808,24 +837,46 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 // Input components.
                 let mut input = BTreeMap::new();
                 let mut exp = BTreeMap::new();
+                // An SPH row takes an input's effect from its own spot-checks where they
+                // exist (the pair, or the variant and its nominal), else from the
+                // shallow-water samples, and says which.
                 let input_model = if sph { "sw" } else { model.as_str() };
-                let iid = |role: &str| format!("{liquid}_{input_model}_{role}");
-                let half = |a: &str, b: &str| Some((get(&iid(a), q)? - get(&iid(b), q)?) / 2.0);
-                let s_in = get(&iid("nominal"), q);
-                if let Some(v) = half("fill+", "fill-") {
+                let iid = |m: &str, role: &str| format!("{liquid}_{m}_{role}");
+                let (mut own, mut borrowed_inputs) = (Vec::new(), Vec::new());
+                let mut effect = |name: &str, f: &dyn Fn(&str) -> Option<f64>| -> Option<f64> {
+                    if sph {
+                        if let Some(v) = f(model) {
+                            own.push(name.to_string());
+                            return Some(v);
+                        }
+                    }
+                    let v = f(input_model);
+                    if sph && v.is_some() {
+                        borrowed_inputs.push(name.to_string());
+                    }
+                    v
+                };
+                let half = |m: &str, a: &str, b: &str| Some((get(&iid(m, a), q)? - get(&iid(m, b), q)?) / 2.0);
+                if let Some(v) = effect("fill", &|m| half(m, "fill+", "fill-")) {
                     input.insert("fill +-1 mm".to_string(), v.abs());
                 }
-                if let Some(v) = half("visc+", "visc-") {
+                if let Some(v) = effect("viscosity", &|m| half(m, "visc+", "visc-")) {
                     input.insert("viscosity".to_string(), v.abs());
                 }
                 let ng = plan.rig.groups.len();
-                let effects: Option<Vec<f64>> = (0..ng).map(|k| half(&format!("rig{k}+"), &format!("rig{k}-"))).collect();
-                if let Some(e) = effects {
-                    input.insert("rig (K_df, B_phi, I0+S_G, correlated)".to_string(), vv::correlated_sum(&e, &plan.rig.correlation));
+                let rig = |m: &str| {
+                    let e: Option<Vec<f64>> = (0..ng).map(|k| half(m, &format!("rig{k}+"), &format!("rig{k}-"))).collect();
+                    e.map(|e| vv::correlated_sum(&e, &plan.rig.correlation))
+                };
+                if let Some(v) = effect("rig", &rig) {
+                    input.insert("rig (K_df, B_phi, I0+S_G, correlated)".to_string(), v);
                 }
-                if let (Some(a), Some(b)) = (get(&iid("rig_fitted"), q), s_in) {
-                    input.insert("rig: document vs fitted (|d|/sqrt 3)".to_string(), (a - b).abs() / 3f64.sqrt());
+                let fitted = |m: &str| Some((get(&iid(m, "rig_fitted"), q)? - get(&iid(m, "nominal"), q)?).abs() / 3f64.sqrt());
+                if let Some(v) = effect("rig fitted", &fitted) {
+                    input.insert("rig: document vs fitted (|d|/sqrt 3)".to_string(), v);
                 }
+                let s_in = get(&iid(input_model, "nominal"), q);
+                let iid = |role: &str| iid(input_model, role);
                 if let (Some(a), Some(b)) = (get(&iid("drive_raw"), q), s_in) {
                     exp.insert("mass motion raw vs fitted (|d|/sqrt 3)".to_string(), (a - b).abs() / 3f64.sqrt());
                 }
@@ -856,11 +907,21 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 exp.insert("repeatability (document: high, not assessed)".to_string(), 0.0);
                 let rss = |m: &BTreeMap<String, f64>| m.values().map(|v| v * v).sum::<f64>().sqrt();
                 let (u_input, u_d) = (rss(&input), rss(&exp));
-                if sph {
+                let input_source = match (sph, own.is_empty()) {
+                    (false, _) => "sampled".to_string(),
+                    (true, true) => "sw samples".to_string(),
+                    (true, false) => format!("own spot-checks: {}; sw samples: {}", own.join(", "), if borrowed_inputs.is_empty() { "-".to_string() } else { borrowed_inputs.join(", ") }),
+                };
+                if sph && own.is_empty() {
                     note += "inputs' effects from the shallow-water samples; ";
+                } else if sph {
+                    note += &format!("inputs' effects from its own spot-checks ({}) and the shallow-water samples; ", own.join(", "));
                 }
                 if u_num_used.is_none() {
                     note += "u_num not estimable (fewer than two resolutions with figures), taken as 0; ";
+                    if model == "sph3d" {
+                        note += "at 8 across the 3D moment is not converged on a short forced roll (docs/results/sph_3d.md); ";
+                    }
                 }
                 let comparison = match (s, d) {
                     (Some(s), Some(d)) => Some(vv::compare(s, d, u_num_used.unwrap_or(0.0), u_input, u_d)),
@@ -877,7 +938,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                     s,
                     numerical,
                     input_components: input,
-                    input_source: if sph { "sw samples".into() } else { "sampled".into() },
+                    input_source,
                     experimental_components: exp,
                     calibrated: get(&id("calibrated"), q),
                     note: note.trim_end_matches("; ").to_string(),

@@ -115,3 +115,50 @@ fn bad_options_are_refused_naming_them() {
     std::fs::write(&bad, "{\"rig\": 1}").unwrap();
     assert_fails_with(&slosh(&["validate", "spheric9", "--rig-from", bad.to_str().unwrap(), "--out", o]), &["--rig-from", "bad.json", "field `rig`"]);
 }
+
+/// A cell of the first Markdown table row of `file` (under docs/results) that starts with
+/// `| first |`, as a number (the part before " / " when `slash` is 0, after it when 1).
+fn doc_figure(file: &str, first: &str, column: usize, slash: usize) -> f64 {
+    let text = std::fs::read_to_string(root().join("docs/results").join(file)).unwrap();
+    let line = text.lines().find(|l| l.starts_with(&format!("| {first} |"))).unwrap_or_else(|| panic!("{file}: no row `{first}`"));
+    let cell = line.split('|').map(str::trim).nth(column + 1).unwrap();
+    cell.split(" / ").nth(slash).unwrap().trim().parse().unwrap_or_else(|e| panic!("{file} `{first}` column {column}: `{cell}`: {e}"))
+}
+
+#[test]
+fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    // Only the empty tanks run: the SPH figures are the stored ones.
+    let out = slosh(&["validate", "spheric9", "--models", "sph", "--liquids", "water", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&a.join("validation.json"));
+    // The stored figures as the documents record them: the benchmark's water at 12
+    // across, and the same case with the rig fitted to the empty record (identify.md).
+    let nominal = doc_figure("benchmark.md", "water", 2, 0);
+    let fitted = doc_figure("identify.md", "fitted `K_df`, `B_phi`, `I0+S_G`", 1, 1);
+    let r = row(&v, "water", "sph", "max_0_30");
+    assert!((r["s"].as_f64().unwrap() - nominal).abs() < 1e-12, "{} vs benchmark.md {nominal}", r["s"]);
+    let c = &r["input_components"];
+    let rig = c["rig: document vs fitted (|d|/sqrt 3)"].as_f64().unwrap();
+    assert!((rig - (fitted - nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{rig} from {fitted} and {nominal}");
+    let src = r["input_source"].as_str().unwrap();
+    assert!(src.starts_with("own spot-checks: rig fitted"), "{src}");
+    // With no shallow-water samples in the study the other inputs have no figure, and
+    // u_input is the spot-check's alone.
+    assert!(c["rig (K_df, B_phi, I0+S_G, correlated)"].is_null(), "{c}");
+    assert!((r["comparison"]["u_input"].as_f64().unwrap() - rig).abs() < 1e-12);
+    // The spot-checks without a stored run are listed as jobs, with the cheap models'
+    // overrides, and not run.
+    let plan = json(&a.join("plan.json"));
+    let smp = |id: &str| plan["samples"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap_or_else(|| panic!("no sample {id}")).clone();
+    let fitted_smp = smp("water_sph_rig_fitted");
+    assert!(fitted_smp["stored"]["source"].as_str().unwrap().contains("identify.md"));
+    for (id, set) in [("water_sph_fill+", "fluid.tank.fill=0.093"), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075")] {
+        let s = smp(id);
+        assert!(s["overrides"].as_array().unwrap().iter().any(|o| o.as_str().unwrap().contains(set)), "{id}: {}", s["overrides"]);
+        assert_eq!(s["run"], false, "{id}");
+    }
+    let o = v["outcomes"].as_array().unwrap();
+    assert!(o.iter().filter(|x| x["id"].as_str().unwrap().starts_with("water_sph")).all(|x| x["status"] == "stored" || x["status"] == "not_run"));
+}
