@@ -55,8 +55,9 @@ pub const FILL_U_M: f64 = 0.001;
 /// The mean period of the mass motion [s] (SPEC), for energy per cycle.
 pub const DRIVE_PERIOD_S: f64 = 1.957;
 
-/// 2D SPH figures from `docs/results/benchmark.md` (2026-12-13): particles across,
-/// max |phi| 0-20 and 0-30 s, RMS vs the measured water roll 0-30 s.
+/// SPH figures from `docs/results/benchmark.md` (2D, 2026-12-13) and
+/// `docs/results/sph_3d.md` (3D, 2026-12-17): particles across, max |phi| 0-20 and
+/// 0-30 s, RMS vs the measured water roll 0-30 s.
 fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, Option<f64>)> {
     match (liquid, model) {
         ("water", "sph") => vec![(24, Some(10.27), Some(12.47), Some(2.49)), (16, None, Some(12.23), Some(2.41)), (12, Some(10.03), Some(12.18), Some(2.51))],
@@ -65,11 +66,14 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
         ("water", "sph_nofriction") => vec![(12, None, Some(12.88), None)],
         ("oil", "sph_nofriction") => vec![(12, None, Some(12.32), None)],
         ("glycerin", "sph_nofriction") => vec![(12, None, Some(8.70), None)],
+        // docs/results/sph_3d.md: the coupled 3D water run at the `3d` preset (2026-12-17).
+        ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56))],
         _ => vec![],
     }
 }
 
 const STORED_SOURCE: &str = "docs/results/benchmark.md (slosh benchmark spheric9, 2026-12-13)";
+const STORED_SOURCE_3D: &str = "docs/results/sph_3d.md (the coupled 3D run, `3d` preset, 2026-12-17)";
 
 /// The inputs the 2D SPH (with the wall friction, 12 across) is spot-checked on, by the
 /// role of the cheap models' sample with the same overrides.
@@ -434,7 +438,8 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             let stored = stored_sph(liquid, model);
             for (k, (h, extra)) in levels.iter().enumerate() {
                 let across = (1.0 / h).round() as u32;
-                let st = stored.iter().find(|r| sph && r.0 == across).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: STORED_SOURCE.into() });
+                let source = if model == "sph3d" { STORED_SOURCE_3D } else { STORED_SOURCE };
+                let st = stored.iter().find(|r| sph && r.0 == across).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: source.into() });
                 let role = if k == nominal { "nominal".to_string() } else { format!("res{across}") };
                 // SPH beyond the stored levels is listed (for a cluster) but not run here
                 // unless --sph run: 36 and 48 across are hours each on two cores.

@@ -130,7 +130,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     // Only the empty tanks run: the SPH figures are the stored ones.
-    let out = slosh(&["validate", "spheric9", "--models", "sph", "--liquids", "water", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
+    let out = slosh(&["validate", "spheric9", "--models", "sph,sph3d", "--liquids", "water", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&a.join("validation.json"));
     // The stored figures as the documents record them: the benchmark's water at 12
@@ -159,6 +159,16 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
         assert!(s["overrides"].as_array().unwrap().iter().any(|o| o.as_str().unwrap().contains(set)), "{id}: {}", s["overrides"]);
         assert_eq!(s["run"], false, "{id}");
     }
+    // The 3D row: the coupled 3D water run as docs/results/sph_3d.md records it, one
+    // resolution, so no u_num, and the row says why.
+    for (q, col) in [("max_0_20", 3), ("max_0_30", 3), ("rms_0_30", 5)] {
+        let window = if q == "max_0_20" { "0-20 s" } else { "0-30 s" };
+        let want = doc_figure("sph_3d.md", window, col, 0);
+        let r3 = row(&v, "water", "sph3d", q);
+        assert!((r3["s"].as_f64().unwrap() - want).abs() < 1e-12, "sph3d {q}: {} vs sph_3d.md {want}", r3["s"]);
+        assert!(r3["note"].as_str().unwrap().contains("not converged"), "{}", r3["note"]);
+    }
+    assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
     assert!(o.iter().filter(|x| x["id"].as_str().unwrap().starts_with("water_sph")).all(|x| x["status"] == "stored" || x["status"] == "not_run"));
 }
