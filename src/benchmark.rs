@@ -91,6 +91,8 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
             "case": case.name,
             "max_abs_phi_deg": s["max_abs_phi_deg"],
             "wall_time_s": s["wall_time_s"],
+            "cpu_time_s": s["cpu_time_s"],
+            "peak_memory_mb": s["peak_memory_mb"],
             "particles": s.get("fluid").and_then(|f| f.get("particles")).cloned().unwrap_or(serde_json::Value::Null),
         });
         if let (Some(e), true) = (&empty, label != "empty") {
@@ -139,13 +141,13 @@ fn fmt(v: &serde_json::Value, scale: f64, digits: usize) -> String {
 /// The benchmark table as Markdown.
 pub fn markdown(table: &serde_json::Value) -> String {
     let mut s = String::from(
-        "| condition | max phi 0-20 [deg] | 0-30 | 0-31.5 | indicator 0-20 | 0-30 | 0-31.5 | document | RMS vs measured 0-30 [deg] | particles | wall [s] |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| condition | max phi 0-20 [deg] | 0-30 | 0-31.5 | indicator 0-20 | 0-30 | 0-31.5 | document | RMS vs measured 0-30 [deg] | particles | wall [s] | CPU [s] | peak memory [MB] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in table["conditions"].as_array().into_iter().flatten() {
         let m = &r["max_abs_phi_deg"];
         let i = &r["damping_indicator"];
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r["condition"].as_str().unwrap_or("?"),
             fmt(&m["0-20"], 1.0, 2),
             fmt(&m["0-30"], 1.0, 2),
@@ -157,6 +159,8 @@ pub fn markdown(table: &serde_json::Value) -> String {
             fmt(&r["reference"]["rms_error_deg_0_30"], 1.0, 2),
             fmt(&r["particles"], 1.0, 0),
             fmt(&r["wall_time_s"], 1.0, 1),
+            fmt(&r["cpu_time_s"], 1.0, 1),
+            fmt(&r["peak_memory_mb"], 1.0, 1),
         );
     }
     s += "\nIndicators in percent: 1 - max|phi| (liquid) / max|phi| (empty, simulated), per window.\n";

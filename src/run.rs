@@ -180,6 +180,12 @@ struct RecorderState {
     timeseries_bytes: u64,
     coupling_bytes: u64,
     wall_time_s: f64,
+    /// The peak resident memory of the earlier segments of a resumed run [MB].
+    #[serde(default)]
+    peak_memory_mb: Option<f64>,
+    /// The CPU time of the run so far, all threads, earlier segments included [s].
+    #[serde(default)]
+    cpu_time_s: Option<f64>,
     /// FNV-1a hashes of the first `timeseries_bytes` / `coupling_bytes` of the CSV
     /// files: resume appends only to the files this checkpoint was taken beside.
     #[serde(default)]
@@ -383,8 +389,31 @@ pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool, keep_
     execute(&case, out, &opts, Some(restart), &mut [])?.into_result()
 }
 
+/// The process's CPU time so far, user and system, all threads [s] (`getrusage`).
+pub fn cpu_time_s() -> Option<f64> {
+    let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+    // SAFETY: getrusage writes a whole `rusage` into the pointer it is given.
+    let rc = unsafe { libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr()) };
+    if rc != 0 {
+        return None;
+    }
+    // SAFETY: initialised by the successful call (and zeroed before it).
+    let u = unsafe { u.assume_init() };
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    Some(s(u.ru_utime) + s(u.ru_stime))
+}
+
+/// The larger of two optional figures.
+fn max_of(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    }
+}
+
 /// The process's peak resident memory so far [MB] (`VmHWM` of `/proc/self/status`;
-/// `None` where there is no such file). For a resumed run, the peak since it resumed.
+/// `None` where there is no such file). A resumed run's summary takes the larger of this
+/// and its earlier segments' peak, kept in the checkpoint.
 pub fn peak_memory_mb() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -765,6 +794,9 @@ struct Tally {
     iter_sum: u64,
     nonconverged: u64,
     wall_before: f64,
+    peak_before: Option<f64>,
+    cpu_before: Option<f64>,
+    resumed: bool,
 }
 
 impl Tally {
@@ -800,6 +832,24 @@ impl Tally {
         self.iter_sum = r.iter_sum;
         self.nonconverged = r.nonconverged;
         self.wall_before = r.wall_time_s;
+        self.peak_before = r.peak_memory_mb;
+        self.cpu_before = r.cpu_time_s;
+        self.resumed = true;
+    }
+
+    /// The run's peak memory over its segments so far [MB].
+    fn peak_memory_mb(&self) -> Option<f64> {
+        max_of(self.peak_before, peak_memory_mb())
+    }
+
+    /// The run's CPU time over its segments so far [s] (`None` when a segment's is unknown).
+    fn cpu_time_s(&self) -> Option<f64> {
+        let now = cpu_time_s()?;
+        if self.resumed {
+            Some(self.cpu_before? + now)
+        } else {
+            Some(now)
+        }
     }
 
     /// Counts one step's iterations; warns at the first that did not converge.
@@ -906,6 +956,8 @@ impl<'a> Checkpoints<'a> {
             timeseries_bytes: ts_bytes,
             coupling_bytes: cp_bytes,
             wall_time_s: tally.wall_before + wall.elapsed().as_secs_f64(),
+            peak_memory_mb: tally.peak_memory_mb(),
+            cpu_time_s: tally.cpu_time_s(),
             timeseries_hash: ts_hash,
             coupling_hash: cp_hash,
         };
@@ -1073,7 +1125,8 @@ fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: O
         "steps": steps_done,
         "max_abs_phi_deg": tally.maxima.to_json(t_end),
         "wall_time_s": tally.wall_before + wall.elapsed().as_secs_f64(),
-        "peak_memory_mb": peak_memory_mb().map_or(serde_json::Value::Null, |m| serde_json::json!(m)),
+        "peak_memory_mb": tally.peak_memory_mb().map_or(serde_json::Value::Null, |m| serde_json::json!(m)),
+        "cpu_time_s": tally.cpu_time_s().map_or(serde_json::Value::Null, |c| serde_json::json!(c)),
         "fluid": fluid_info(sim.system_mut()),
     });
     if let Some(s) = resumed_at {

@@ -193,11 +193,17 @@ fn an_interrupted_run_writes_its_summary_and_resumes() {
     assert_eq!(s["checkpoint"], true);
     assert!(out.join("checkpoint/master.json").is_file());
     assert!(stderr(&r).contains("--resume"), "{}", stderr(&r));
+    let (cpu0, peak0) = (s["cpu_time_s"].as_f64().unwrap(), s["peak_memory_mb"].as_f64().unwrap());
+    assert!(cpu0 > 0.0 && peak0 > 1.0, "{s}");
 
     ok(&slosh(&["run", "--resume", out.to_str().unwrap(), "--quiet"]));
     ok(&slosh(&run_args(whole.to_str().unwrap(), &set)));
     let (s1, s2) = (json(&out.join("summary.json")), json(&whole.join("summary.json")));
     assert_eq!(s1["status"], "completed");
+    // The resumed run's CPU time and peak memory cover both segments: the CPU time goes
+    // on from the first segment's, the peak is at least the first segment's.
+    let (cpu1, peak1) = (s1["cpu_time_s"].as_f64().unwrap(), s1["peak_memory_mb"].as_f64().unwrap());
+    assert!(cpu1 > cpu0 && peak1 >= peak0, "first segment {cpu0} s, {peak0} MB; whole {cpu1} s, {peak1} MB");
     assert_eq!(s1["max_abs_phi_deg"], s2["max_abs_phi_deg"]);
     assert_eq!(s1["reference"]["rms_error_deg"], s2["reference"]["rms_error_deg"]);
     assert_eq!(std::fs::read(&ts).unwrap(), std::fs::read(whole.join("timeseries.csv")).unwrap());
