@@ -417,6 +417,9 @@ fn real_main() -> Result<bool> {
                 }
             }
             benchmark::check_conditions(&conditions)?;
+            // A condition stopped by SIGINT or SIGTERM writes its summary and checkpoint
+            // and stops the benchmark (continue with --resume).
+            install_interrupt_handler();
             let preset_file = PathBuf::from("cases/presets").join(format!("{preset}.json"));
             let mut all = benchmark::preset_overrides(&preset_file)?;
             all.extend(overrides);

@@ -209,6 +209,46 @@ fn an_interrupted_run_writes_its_summary_and_resumes() {
     assert_eq!(std::fs::read(&ts).unwrap(), std::fs::read(whole.join("timeseries.csv")).unwrap());
 }
 
+/// A benchmark stopped by SIGTERM stops its condition at the end of a step with an
+/// `interrupted` summary and a checkpoint, says how to continue and exits non-zero;
+/// `--resume` continues that condition to the figures of an uninterrupted run.
+#[test]
+fn an_interrupted_benchmark_keeps_its_condition_and_resumes() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("b");
+    let set = ["--set", "coupling.dt=2e-5", "--set", "end_time=8", "--set", "output.every=500"];
+    let mut args = vec!["benchmark", "spheric9", "--only", "empty", "--quiet", "--out", out.to_str().unwrap()];
+    args.extend(set);
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(&args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ts = out.join("empty/timeseries.csv");
+    let t0 = Instant::now();
+    while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 2000 && t0.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    sigterm(child.id());
+    let r = child.wait_with_output().unwrap();
+    assert!(!r.status.success(), "{}", stderr(&r));
+    assert!(stderr(&r).contains("interrupted") && stderr(&r).contains("--resume"), "{}", stderr(&r));
+    let s = json(&out.join("empty/summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    assert!(out.join("empty/checkpoint/master.json").is_file());
+    let mut again = args.clone();
+    again.push("--resume");
+    ok(&slosh(&again));
+    let whole = d.path().join("whole");
+    ok(&slosh(&run_args(whole.to_str().unwrap(), &set)));
+    let (s1, s2) = (json(&out.join("empty/summary.json")), json(&whole.join("summary.json")));
+    assert_eq!(s1["status"], "completed");
+    assert_eq!(s1["max_abs_phi_deg"], s2["max_abs_phi_deg"]);
+    assert_eq!(std::fs::read(&ts).unwrap(), std::fs::read(whole.join("timeseries.csv")).unwrap());
+}
+
 /// Ctrl-C (SIGINT) does the same as SIGTERM.
 #[test]
 fn ctrl_c_stops_a_run_with_an_interrupted_summary() {
