@@ -84,8 +84,14 @@ const SPH_INPUT_ROLES: [&str; 5] = ["fill+", "fill-", "visc+", "visc-", "rig_fit
 /// and 0-30 s, RMS vs the measured water roll 0-30 s, and where the run is recorded.
 fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
     const IDENTIFY: &str = "docs/results/identify.md (the water case with the fitted rig K_df, B_phi, I0+S_G, 2026-12-13)";
+    const SPOT: &str = "docs/results/validation.md (SPH spot-checks of the inputs, 2026-12-17)";
     match (liquid, model) {
-        ("water", "sph") => vec![("rig_fitted", Some(9.05), Some(10.95), Some(2.20), IDENTIFY)],
+        ("water", "sph") => vec![
+            ("rig_fitted", Some(9.05), Some(10.95), Some(2.20), IDENTIFY),
+            ("fill+", Some(10.03), Some(12.35), Some(2.56), SPOT),
+            ("fill-", Some(10.10), Some(12.38), Some(2.45), SPOT),
+        ],
+        ("glycerin", "sph") => vec![("visc+", Some(13.46), Some(14.57), None, SPOT), ("visc-", Some(10.79), Some(11.35), None, SPOT)],
         _ => vec![],
     }
 }
@@ -862,11 +868,28 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                     v
                 };
                 let half = |m: &str, a: &str, b: &str| Some((get(&iid(m, a), q)? - get(&iid(m, b), q)?) / 2.0);
-                if let Some(v) = effect("fill", &|m| half(m, "fill+", "fill-")) {
-                    input.insert("fill +-1 mm".to_string(), v.abs());
-                }
-                if let Some(v) = effect("viscosity", &|m| half(m, "visc+", "visc-")) {
-                    input.insert("viscosity".to_string(), v.abs());
+                // An input moved by +-u: half the difference of the two runs, unless both
+                // move the result the same way (a response that is not monotone over the
+                // interval, where the central difference says nothing about its size):
+                // then the larger of the two changes.
+                let one_input = |m: &str, plus: &str, minus: &str| -> Option<(f64, bool)> {
+                    let (p, n) = (get(&iid(m, plus), q)?, get(&iid(m, minus), q)?);
+                    match get(&iid(m, "nominal"), q) {
+                        Some(c) if (p - c) * (n - c) > 0.0 => Some(((p - c).abs().max((n - c).abs()), true)),
+                        _ => Some(((p - n).abs() / 2.0, false)),
+                    }
+                };
+                let mut not_monotone = Vec::new();
+                for (name, key, plus, minus) in [("fill", "fill +-1 mm", "fill+", "fill-"), ("viscosity", "viscosity", "visc+", "visc-")] {
+                    let mut flag = false;
+                    // (The sign carries the not-monotone flag through `effect`.)
+                    if let Some(v) = effect(name, &|m| one_input(m, plus, minus).map(|(v, nm)| if nm { -v } else { v })) {
+                        flag = v < 0.0;
+                        input.insert(key.to_string(), v.abs());
+                    }
+                    if flag {
+                        not_monotone.push(name);
+                    }
                 }
                 let ng = plan.rig.groups.len();
                 let rig = |m: &str| {
@@ -912,6 +935,9 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 exp.insert("repeatability (document: high, not assessed)".to_string(), 0.0);
                 let rss = |m: &BTreeMap<String, f64>| m.values().map(|v| v * v).sum::<f64>().sqrt();
                 let (u_input, u_d) = (rss(&input), rss(&exp));
+                for name in &not_monotone {
+                    note += &format!("{name}: not monotone over +-u, the larger one-sided change taken; ");
+                }
                 let input_source = match (sph, own.is_empty()) {
                     (false, _) => "sampled".to_string(),
                     (true, true) => "sw samples".to_string(),

@@ -142,22 +142,30 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let c = &r["input_components"];
     let rig = c["rig: document vs fitted (|d|/sqrt 3)"].as_f64().unwrap();
     assert!((rig - (fitted - nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{rig} from {fitted} and {nominal}");
+    // The fill +-1 mm, as docs/results/validation.md records the two runs: both raise
+    // the roll, so the component is the larger change, and the row says why.
+    let (fp, fm) = (doc_figure("validation.md", "`water_sph_fill+`", 3, 0), doc_figure("validation.md", "`water_sph_fill-`", 3, 0));
+    assert!((fp - nominal) * (fm - nominal) > 0.0, "the stored fill pair is monotone now: {fp} {fm} around {nominal}");
+    let fill = c["fill +-1 mm"].as_f64().unwrap();
+    assert!((fill - (fp - nominal).abs().max((fm - nominal).abs())).abs() < 1e-12, "{fill} from {fp}, {fm}");
+    assert!(r["note"].as_str().unwrap().contains("fill: not monotone"), "{}", r["note"]);
     let src = r["input_source"].as_str().unwrap();
-    assert!(src.starts_with("own spot-checks: rig fitted"), "{src}");
+    assert!(src.starts_with("own spot-checks: fill, rig fitted"), "{src}");
     // With no shallow-water samples in the study the other inputs have no figure, and
-    // u_input is the spot-check's alone.
-    assert!(c["rig (K_df, B_phi, I0+S_G, correlated)"].is_null(), "{c}");
-    assert!((r["comparison"]["u_input"].as_f64().unwrap() - rig).abs() < 1e-12);
+    // u_input is the spot-checks' alone.
+    assert!(c["rig (K_df, B_phi, I0+S_G, correlated)"].is_null() && c["viscosity"].is_null(), "{c}");
+    assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill).sqrt()).abs() < 1e-12);
     // The spot-checks without a stored run are listed as jobs, with the cheap models'
     // overrides, and not run.
     let plan = json(&a.join("plan.json"));
     let smp = |id: &str| plan["samples"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap_or_else(|| panic!("no sample {id}")).clone();
     let fitted_smp = smp("water_sph_rig_fitted");
     assert!(fitted_smp["stored"]["source"].as_str().unwrap().contains("identify.md"));
-    for (id, set) in [("water_sph_fill+", "fluid.tank.fill=0.093"), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075")] {
+    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", false)] {
         let s = smp(id);
         assert!(s["overrides"].as_array().unwrap().iter().any(|o| o.as_str().unwrap().contains(set)), "{id}: {}", s["overrides"]);
         assert_eq!(s["run"], false, "{id}");
+        assert_eq!(s["stored"].is_object(), stored, "{id}: {}", s["stored"]);
     }
     // The 3D row: the coupled 3D water run as docs/results/sph_3d.md records it, one
     // resolution, so no u_num, and the row says why.
