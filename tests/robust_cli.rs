@@ -159,6 +159,24 @@ fn sigterm(pid: u32) {
     assert!(s.success());
 }
 
+/// Starts `slosh ARGS`, waits until it is stepping (`ts` holds its first flushed rows),
+/// stops it with SIGTERM and returns what it printed.
+fn stopped_by_sigterm(args: &[&str], ts: &std::path::Path) -> std::process::Output {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while std::fs::metadata(ts).map(|m| m.len()).unwrap_or(0) < 2000 && t0.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    sigterm(child.id());
+    child.wait_with_output().unwrap()
+}
+
 /// SIGTERM (and Ctrl-C) stop a run with summary.json `interrupted` at the time reached
 /// and a checkpoint; resume completes it to the same figures as an uninterrupted run.
 #[test]
@@ -170,21 +188,8 @@ fn an_interrupted_run_writes_its_summary_and_resumes() {
     let set = ["--set", "coupling.dt=2e-5", "--set", "end_time=8", "--set", "output.every=500"];
     let mut args = run_args(out.to_str().unwrap(), &set);
     args.retain(|a| *a != "--quiet");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
-        .args(&args)
-        .current_dir(root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Wait until the run is stepping (its first rows are flushed).
     let ts = out.join("timeseries.csv");
-    let t0 = Instant::now();
-    while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 2000 && t0.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    sigterm(child.id());
-    let r = child.wait_with_output().unwrap();
+    let r = stopped_by_sigterm(&args, &ts);
     assert_eq!(r.status.code(), Some(130), "{}", stderr(&r));
     let s = json(&out.join("summary.json"));
     assert_eq!(s["status"], "interrupted", "{s}");
@@ -219,20 +224,8 @@ fn an_interrupted_benchmark_keeps_its_condition_and_resumes() {
     let set = ["--set", "coupling.dt=2e-5", "--set", "end_time=8", "--set", "output.every=500"];
     let mut args = vec!["benchmark", "spheric9", "--only", "empty", "--quiet", "--out", out.to_str().unwrap()];
     args.extend(set);
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
-        .args(&args)
-        .current_dir(root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
     let ts = out.join("empty/timeseries.csv");
-    let t0 = Instant::now();
-    while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 2000 && t0.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    sigterm(child.id());
-    let r = child.wait_with_output().unwrap();
+    let r = stopped_by_sigterm(&args, &ts);
     assert!(!r.status.success(), "{}", stderr(&r));
     assert!(stderr(&r).contains("interrupted") && stderr(&r).contains("--resume"), "{}", stderr(&r));
     let s = json(&out.join("empty/summary.json"));

@@ -169,7 +169,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     }
     // The 3D row: the coupled 3D water run as docs/results/sph_3d.md records it, one
     // resolution, so no u_num, and the row says why.
-    for (q, col) in [("max_0_20", 3), ("max_0_30", 3), ("rms_0_30", 5)] {
+    for (q, col) in [("max_0_20", 4), ("max_0_30", 4), ("rms_0_30", 6)] {
         let window = if q == "max_0_20" { "0-20 s" } else { "0-30 s" };
         let want = doc_figure("sph_3d.md", window, col, 0);
         let r3 = row(&v, "water", "sph3d", q);
