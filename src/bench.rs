@@ -539,9 +539,11 @@ impl Default for DrivenOptions {
 /// and returns them.
 pub fn run_driven(o: &DrivenOptions) -> Result<Vec<DrivenRow>> {
     let h = SphConfig::default().h_over_dx;
+    // The 3D row's label says its resolution (8 across unless `--driven-dx` moves it).
+    let across_3d = format!("3D ({} across)", (SphConfig::default().fill / o.dx_3d).round());
     let mut configs = vec![
         ("2D comparison, h = 1.3 dx", SphConfig { dx: o.dx_2d, h_over_dx: 1.3, ..Default::default() }, 2),
-        ("3D (8 across)", SphConfig { dx: o.dx_3d, h_over_dx: h, ..Default::default() }, 3),
+        (across_3d.as_str(), SphConfig { dx: o.dx_3d, h_over_dx: h, ..Default::default() }, 3),
         // No skin: the lists are rebuilt (and the particles re-sorted) every step, as codes
         // without Verlet lists do; this row times the rebuild itself.
         ("2D comparison, rebuilt every step (skin 0)", SphConfig { dx: o.dx_2d, h_over_dx: 1.3, skin_ratio: 0.0, ..Default::default() }, 2),
