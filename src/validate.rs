@@ -854,7 +854,9 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 let input_model = if sph { "sw" } else { model.as_str() };
                 let iid = |m: &str, role: &str| format!("{liquid}_{m}_{role}");
                 let (mut own, mut borrowed_inputs) = (Vec::new(), Vec::new());
-                let mut effect = |name: &str, f: &dyn Fn(&str) -> Option<f64>| -> Option<f64> {
+                // The figure from the first model that has it (the SPH's own runs, then
+                // the shallow water's), the input's name booked under where it came from.
+                let mut effect = |name: &str, f: &dyn Fn(&str) -> Option<(f64, bool)>| -> Option<(f64, bool)> {
                     if sph {
                         if let Some(v) = f(model) {
                             own.push(name.to_string());
@@ -867,11 +869,12 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                     }
                     v
                 };
+                let plain = |v: Option<f64>| v.map(|v| (v, false));
                 let half = |m: &str, a: &str, b: &str| Some((get(&iid(m, a), q)? - get(&iid(m, b), q)?) / 2.0);
                 // An input moved by +-u: half the difference of the two runs, unless both
                 // move the result the same way (a response that is not monotone over the
                 // interval, where the central difference says nothing about its size):
-                // then the larger of the two changes.
+                // then the larger of the two changes, flagged.
                 let one_input = |m: &str, plus: &str, minus: &str| -> Option<(f64, bool)> {
                     let (p, n) = (get(&iid(m, plus), q)?, get(&iid(m, minus), q)?);
                     match get(&iid(m, "nominal"), q) {
@@ -881,14 +884,11 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 };
                 let mut not_monotone = Vec::new();
                 for (name, key, plus, minus) in [("fill", "fill +-1 mm", "fill+", "fill-"), ("viscosity", "viscosity", "visc+", "visc-")] {
-                    let mut flag = false;
-                    // (The sign carries the not-monotone flag through `effect`.)
-                    if let Some(v) = effect(name, &|m| one_input(m, plus, minus).map(|(v, nm)| if nm { -v } else { v })) {
-                        flag = v < 0.0;
-                        input.insert(key.to_string(), v.abs());
-                    }
-                    if flag {
-                        not_monotone.push(name);
+                    if let Some((v, nm)) = effect(name, &|m| one_input(m, plus, minus)) {
+                        input.insert(key.to_string(), v);
+                        if nm {
+                            not_monotone.push(name);
+                        }
                     }
                 }
                 let ng = plan.rig.groups.len();
@@ -896,11 +896,11 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                     let e: Option<Vec<f64>> = (0..ng).map(|k| half(m, &format!("rig{k}+"), &format!("rig{k}-"))).collect();
                     e.map(|e| vv::correlated_sum(&e, &plan.rig.correlation))
                 };
-                if let Some(v) = effect("rig", &rig) {
+                if let Some((v, _)) = effect("rig", &|m| plain(rig(m))) {
                     input.insert("rig (K_df, B_phi, I0+S_G, correlated)".to_string(), v);
                 }
                 let fitted = |m: &str| Some((get(&iid(m, "rig_fitted"), q)? - get(&iid(m, "nominal"), q)?).abs() / 3f64.sqrt());
-                if let Some(v) = effect("rig fitted", &fitted) {
+                if let Some((v, _)) = effect("rig fitted", &|m| plain(fitted(m))) {
                     input.insert("rig: document vs fitted (|d|/sqrt 3)".to_string(), v);
                 }
                 let s_in = get(&iid(input_model, "nominal"), q);
