@@ -1067,6 +1067,15 @@ impl ShallowWaterLiquid {
         self.advance_body(t, dt, kinematics)
     }
 
+    /// [`Liquid::advance`] compiled for AVX-512 (F, VL, DQ), the whole step inlined:
+    /// eight lanes, the same operations in the same order (no fused multiply-add), so the
+    /// same bits as the portable step.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2")]
+    unsafe fn advance_avx512(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
+        self.advance_body(t, dt, kinematics)
+    }
+
     /// The coupling step of [`Liquid::advance`].
     #[inline(always)]
     fn advance_body(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
@@ -1159,6 +1168,11 @@ impl Liquid for ShallowWaterLiquid {
     }
     fn advance(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
         #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512dq") {
+            // SAFETY: the CPU has just been found to have these features.
+            return unsafe { self.advance_avx512(t, dt, kinematics) };
+        }
+        #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has just been found to have AVX2.
             return unsafe { self.advance_avx2(t, dt, kinematics) };
@@ -1203,42 +1217,59 @@ fn stages<'a>(b: &'a mut Vec<f64>, h: &[f64], hu: &[f64]) -> [&'a mut [f64]; 6] 
 mod tests {
     use super::*;
 
-    /// The AVX2-compiled step and the portable one give the same bits: from rest at
-    /// 0.3 rad (the raised end's bottom dry), rolled 0.1 rad about it at the first mode's
-    /// frequency,
-    /// with each friction law and each time scheme, over 1.5 s of 2 ms coupling steps.
+    /// The AVX2- and AVX-512-compiled steps and the portable one give the same bits:
+    /// from rest at 0.3 rad (the raised end's bottom dry), rolled 0.1 rad about it at the
+    /// first mode's frequency, with each friction law and each time scheme, over 1.5 s of
+    /// 2 ms coupling steps.
     #[test]
-    fn the_avx2_step_is_the_portable_step_to_the_bit() {
+    fn the_vector_builds_of_the_step_are_the_portable_step_to_the_bit() {
         #[cfg(target_arch = "x86_64")]
-        if !std::is_x86_feature_detected!("avx2") {
-            eprintln!("this CPU has no AVX2: the portable step is the only one");
-            return;
-        }
-        for (friction, time_scheme) in [
-            (SwFriction::Laminar, SwTimeScheme::SspRk3),
-            (SwFriction::Turbulent, SwTimeScheme::SspRk3),
-            (SwFriction::None, SwTimeScheme::SspRk32),
-        ] {
-            let params = ShallowWaterParams { friction, time_scheme, ..Default::default() };
-            let (mut fast, mut portable) = (ShallowWaterLiquid::new(params).unwrap(), ShallowWaterLiquid::new(params).unwrap());
-            let (dt, w) = (0.002, 3.26);
-            let roll = |t: f64| [0.3 + 0.1 * (w * t).sin(), 0.1 * w * (w * t).cos(), -0.1 * w * w * (w * t).sin()];
-            fast.initialize(0.0, roll(0.0)).unwrap();
-            portable.initialize(0.0, roll(0.0)).unwrap();
-            let mut dried = false;
-            for k in 0..750 {
-                let t = k as f64 * dt;
-                let (a, b) = (roll(t), roll(t + dt));
-                let kin = RollKinematics { value: a, slope: [0, 1, 2].map(|i| (b[i] - a[i]) / dt) };
-                fast.advance(t, dt, kin).unwrap();
-                portable.advance_body(t, dt, kin).unwrap();
-                assert_eq!(fast.moment().to_bits(), portable.moment().to_bits(), "{friction:?} {time_scheme:?}: Q at {t}");
-                dried |= fast.model().depths().iter().any(|&h| h <= DRY_DEPTH);
+        {
+            let avx2 = std::is_x86_feature_detected!("avx2");
+            let avx512 = std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512dq");
+            if !avx2 {
+                eprintln!("this CPU has no AVX2: the portable step is the only one");
+                return;
             }
-            let bits = |l: &ShallowWaterLiquid| l.model().depths().iter().chain(l.model().discharges()).map(|v| v.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&fast), bits(&portable), "{friction:?} {time_scheme:?}");
-            assert!(fast.model().evaluations() > 2000, "{}", fast.model().evaluations());
-            assert!(dried, "{friction:?} {time_scheme:?}: the bottom never came dry");
+            for (friction, time_scheme) in [
+                (SwFriction::Laminar, SwTimeScheme::SspRk3),
+                (SwFriction::Turbulent, SwTimeScheme::SspRk3),
+                (SwFriction::None, SwTimeScheme::SspRk32),
+            ] {
+                let params = ShallowWaterParams { friction, time_scheme, ..Default::default() };
+                let new = || ShallowWaterLiquid::new(params).unwrap();
+                let (mut v2, mut v512, mut portable) = (new(), new(), new());
+                let (dt, w) = (0.002, 3.26);
+                let roll = |t: f64| [0.3 + 0.1 * (w * t).sin(), 0.1 * w * (w * t).cos(), -0.1 * w * w * (w * t).sin()];
+                for l in [&mut v2, &mut v512, &mut portable] {
+                    l.initialize(0.0, roll(0.0)).unwrap();
+                }
+                let mut dried = false;
+                for k in 0..750 {
+                    let t = k as f64 * dt;
+                    let (a, b) = (roll(t), roll(t + dt));
+                    let kin = RollKinematics { value: a, slope: [0, 1, 2].map(|i| (b[i] - a[i]) / dt) };
+                    // SAFETY: the CPU has been found to have each build's features.
+                    unsafe { v2.advance_avx2(t, dt, kin).unwrap() };
+                    if avx512 {
+                        unsafe { v512.advance_avx512(t, dt, kin).unwrap() };
+                        assert_eq!(v512.moment().to_bits(), v2.moment().to_bits(), "{friction:?} {time_scheme:?}: AVX-512 Q at {t}");
+                    }
+                    portable.advance_body(t, dt, kin).unwrap();
+                    assert_eq!(v2.moment().to_bits(), portable.moment().to_bits(), "{friction:?} {time_scheme:?}: AVX2 Q at {t}");
+                    dried |= v2.model().depths().iter().any(|&h| h <= DRY_DEPTH);
+                }
+                let bits = |l: &ShallowWaterLiquid| l.model().depths().iter().chain(l.model().discharges()).map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&v2), bits(&portable), "{friction:?} {time_scheme:?}");
+                if avx512 {
+                    assert_eq!(bits(&v512), bits(&portable), "{friction:?} {time_scheme:?}");
+                }
+                assert!(v2.model().evaluations() > 2000, "{}", v2.model().evaluations());
+                assert!(dried, "{friction:?} {time_scheme:?}: the bottom never came dry");
+            }
+            if !avx512 {
+                eprintln!("this CPU has no AVX-512: the AVX2 and portable steps were compared");
+            }
         }
     }
 }
