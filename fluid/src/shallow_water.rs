@@ -733,7 +733,7 @@ impl ShallowWater {
     /// friction; the scratch must hold the rates of the current state under `kin(0)`
     /// (the friction rates are those of the step's start).
     #[inline(always)]
-    fn rk3(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
+    fn rk3(&mut self, dt: f64, kin: impl Fn(f64) -> [f64; 3]) {
         let n = self.h.len();
         let mut b = std::mem::take(&mut self.stage);
         let [h0, q0, h1, q1, h2, q2] = stages(&mut b, &self.h, &self.hu);
@@ -771,7 +771,7 @@ impl ShallowWater {
     /// averaged with the start), then the implicit friction; the scratch as for
     /// [`Self::rk3`].
     #[inline(always)]
-    fn rk32(&mut self, dt: f64, kin: &impl Fn(f64) -> [f64; 3]) {
+    fn rk32(&mut self, dt: f64, kin: impl Fn(f64) -> [f64; 3]) {
         let n = self.h.len();
         let half = 0.5 * dt;
         let mut b = std::mem::take(&mut self.stage);
@@ -828,8 +828,8 @@ impl ShallowWater {
             }
             let t0 = tau;
             match self.params.time_scheme {
-                SwTimeScheme::SspRk3 => self.rk3(step, &|s| kin(t0 + s)),
-                SwTimeScheme::SspRk32 => self.rk32(step, &|s| kin(t0 + s)),
+                SwTimeScheme::SspRk3 => self.rk3(step, #[inline(always)] |s| kin(t0 + s)),
+                SwTimeScheme::SspRk32 => self.rk32(step, #[inline(always)] |s| kin(t0 + s)),
             }
             tau = if remaining <= step { dt } else { tau + step };
             self.refresh(kin(tau));
@@ -1093,9 +1093,9 @@ impl ShallowWaterLiquid {
         };
         let steps = self.model.advance(
             dt,
-            |tau| kinematics.at(tau),
+            #[inline(always)] |tau| kinematics.at(tau),
             true,
-            |m, tau| {
+            #[inline(always)] |m, tau| {
                 let k = kinematics.at(tau);
                 let (q, g) = (m.moment(k), m.weight_moment(k[0]));
                 let h = tau - last_tau;
