@@ -57,17 +57,20 @@ pub const DRIVE_PERIOD_S: f64 = 1.957;
 
 /// SPH figures from `docs/results/benchmark.md` (2D, 2026-12-13) and
 /// `docs/results/sph_3d.md` (3D, 2026-12-17): particles across, max |phi| 0-20 and
-/// 0-30 s, RMS vs the measured water roll 0-30 s.
-fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, Option<f64>)> {
+/// 0-30 s, RMS vs the measured water roll 0-30 s, and where the figures are recorded.
+fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
+    const B: &str = STORED_SOURCE;
+    const GLY: &str = "docs/results/sph_3d.md (the 2D glycerin beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
     match (liquid, model) {
-        ("water", "sph") => vec![(24, Some(10.27), Some(12.47), Some(2.49)), (16, None, Some(12.23), Some(2.41)), (12, Some(10.03), Some(12.18), Some(2.51))],
-        ("oil", "sph") => vec![(24, Some(10.31), Some(11.77), None), (12, Some(10.40), Some(11.80), None)],
-        ("glycerin", "sph") => vec![(24, Some(12.20), Some(12.91), None), (12, Some(12.25), Some(12.99), None)],
-        ("water", "sph_nofriction") => vec![(12, None, Some(12.88), None)],
-        ("oil", "sph_nofriction") => vec![(12, None, Some(12.32), None)],
-        ("glycerin", "sph_nofriction") => vec![(12, None, Some(8.70), None)],
-        // docs/results/sph_3d.md: the coupled 3D water run at the `3d` preset (2026-12-17).
-        ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56))],
+        ("water", "sph") => vec![(24, Some(10.27), Some(12.47), Some(2.49), B), (16, None, Some(12.23), Some(2.41), B), (12, Some(10.03), Some(12.18), Some(2.51), B)],
+        ("oil", "sph") => vec![(24, Some(10.31), Some(11.77), None, B), (12, Some(10.40), Some(11.80), None, B)],
+        ("glycerin", "sph") => vec![(24, Some(12.20), Some(12.91), None, B), (12, Some(12.25), Some(12.99), None, B)],
+        ("water", "sph_nofriction") => vec![(12, None, Some(12.88), None, B)],
+        ("oil", "sph_nofriction") => vec![(12, None, Some(12.32), None, B)],
+        ("glycerin", "sph_nofriction") => vec![(12, Some(8.00), Some(8.70), None, GLY)],
+        // docs/results/sph_3d.md: the coupled 3D runs at the `3d` preset (2026-12-17).
+        ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56), STORED_SOURCE_3D)],
+        ("glycerin", "sph3d") => vec![(8, Some(12.67), Some(13.78), None, STORED_SOURCE_3D)],
         _ => vec![],
     }
 }
@@ -444,8 +447,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             let stored = stored_sph(liquid, model);
             for (k, (h, extra)) in levels.iter().enumerate() {
                 let across = (1.0 / h).round() as u32;
-                let source = if model == "sph3d" { STORED_SOURCE_3D } else { STORED_SOURCE };
-                let st = stored.iter().find(|r| sph && r.0 == across).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: source.into() });
+                let st = stored.iter().find(|r| sph && r.0 == across).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: r.4.into() });
                 let role = if k == nominal { "nominal".to_string() } else { format!("res{across}") };
                 // SPH beyond the stored levels is listed (for a cluster) but not run here
                 // unless --sph run: 36 and 48 across are hours each on two cores.

@@ -130,7 +130,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     // Only the empty tanks run: the SPH figures are the stored ones.
-    let out = slosh(&["validate", "spheric9", "--models", "sph,sph3d", "--liquids", "water", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
+    let out = slosh(&["validate", "spheric9", "--models", "sph,sph_nofriction,sph3d", "--liquids", "water,glycerin", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&a.join("validation.json"));
     // The stored figures as the documents record them: the benchmark's water at 12
@@ -175,6 +175,16 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
         let r3 = row(&v, "water", "sph3d", q);
         assert!((r3["s"].as_f64().unwrap() - want).abs() < 1e-12, "sph3d {q}: {} vs sph_3d.md {want}", r3["s"]);
         assert!(r3["note"].as_str().unwrap().contains("not converged"), "{}", r3["note"]);
+    }
+    // The 3D glycerin run, from the table of the `3d` preset's conditions (max 0-20 /
+    // 0-30 / 0-31.5), and the 2D glycerin without the friction run beside it.
+    for (q, slash) in [("max_0_20", 0), ("max_0_30", 1)] {
+        let want = doc_figure("sph_3d.md", "glycerin", 3, slash);
+        let r3 = row(&v, "glycerin", "sph3d", q);
+        assert!((r3["s"].as_f64().unwrap() - want).abs() < 1e-12, "glycerin sph3d {q}: {} vs sph_3d.md {want}", r3["s"]);
+        let nf = doc_figure("sph_3d.md", "2D SPH, no friction", 1, slash);
+        let r2 = row(&v, "glycerin", "sph_nofriction", q);
+        assert!((r2["s"].as_f64().unwrap() - nf).abs() < 1e-12, "glycerin sph_nofriction {q}: {} vs sph_3d.md {nf}", r2["s"]);
     }
     assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
