@@ -186,6 +186,17 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
         let r2 = row(&v, "glycerin", "sph_nofriction", q);
         assert!((r2["s"].as_f64().unwrap() - nf).abs() < 1e-12, "glycerin sph_nofriction {q}: {} vs sph_3d.md {nf}", r2["s"]);
     }
+    // The 2D water without the friction at 16 across, as docs/results/validation.md
+    // records the run: the second level of that model's series.
+    let o16 = v["outcomes"].as_array().unwrap().iter().find(|x| x["id"] == "water_sph_nofriction_res16").unwrap();
+    assert_eq!(o16["status"], "stored");
+    for (k, col) in [(0, 2), (1, 3)] {
+        let want = doc_figure("validation.md", "`water_sph_nofriction_res16`", col, 0);
+        assert!((o16["max_deg"][k].as_f64().unwrap() - want).abs() < 1e-12, "res16 max {k}: {} vs validation.md {want}", o16["max_deg"][k]);
+    }
+    let nf = &row(&v, "water", "sph_nofriction", "max_0_30")["numerical"];
+    assert_eq!(nf["convergence"], "two_levels", "{nf}");
+    assert!((nf["levels"][0]["value"].as_f64().unwrap() - doc_figure("validation.md", "`water_sph_nofriction_res16`", 3, 0)).abs() < 1e-12, "{nf}");
     assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
     assert!(o.iter().filter(|x| x["id"].as_str().unwrap().starts_with("water_sph")).all(|x| x["status"] == "stored" || x["status"] == "not_run"));
