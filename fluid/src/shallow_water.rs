@@ -1168,7 +1168,7 @@ impl Liquid for ShallowWaterLiquid {
     }
     fn advance(&mut self, t: f64, dt: f64, kinematics: RollKinematics) -> Result<(), FluidError> {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512dq") {
+        if has_avx512() {
             // SAFETY: the CPU has just been found to have these features.
             return unsafe { self.advance_avx512(t, dt, kinematics) };
         }
@@ -1199,6 +1199,12 @@ impl Liquid for ShallowWaterLiquid {
     }
 }
 
+/// Whether the CPU has the AVX-512 subsets (F, VL, DQ) the step's AVX-512 copy is built for.
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512dq")
+}
+
 /// The scratch `b` as an RK step's six arrays of `h.len()` cells: the start `(h0, q0)`,
 /// filled with `h` and `hu`, and two stages `(h1, q1)`, `(h2, q2)`.
 fn stages<'a>(b: &'a mut Vec<f64>, h: &[f64], hu: &[f64]) -> [&'a mut [f64]; 6] {
@@ -1226,7 +1232,7 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         {
             let avx2 = std::is_x86_feature_detected!("avx2");
-            let avx512 = std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512dq");
+            let avx512 = has_avx512();
             if !avx2 {
                 eprintln!("this CPU has no AVX2: the portable step is the only one");
                 return;
