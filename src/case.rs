@@ -582,7 +582,8 @@ pub enum FluidConfig {
         #[serde(default)]
         time_scheme: slosh_fluid::SwTimeScheme,
         /// Friction of the bottom and the front/back walls: `laminar` (default),
-        /// `turbulent` or `none`.
+        /// `turbulent`, `thin_layer` (the thin-layer limit, damping only; a comparison
+        /// option) or `none`.
         #[serde(default)]
         friction: slosh_fluid::SwFriction,
         /// Tune the first mode to the exact linear frequency (off by default).

@@ -1,6 +1,7 @@
 //! The shallow-water liquid through the program: the static tilt case stays at rest with
-//! the liquid polygon's moment, a short coupled run of the water case, and `slosh check`
-//! naming a bad shallow-water field.
+//! the liquid polygon's moment, a short coupled run of the water case, `slosh check`
+//! naming a bad shallow-water field, and the thin-layer friction against the SPEC's
+//! independent shallow-water model over glycerin's viscosity series.
 
 mod common;
 
@@ -119,4 +120,47 @@ fn the_bench_rows_count_the_liquids_steps_and_evaluations() {
     // (fewer while the tank sticks at rest: a start of the same roll is not repeated).
     let e = r["evaluations_per_coupling_step"].as_f64().unwrap();
     assert!(e > 3.5 && e <= 4.0, "{r}");
+}
+
+/// The `thin_layer` friction is the boundary-layer friction of the SPEC's independent
+/// shallow-water model (written outside the project): with it, the coupled cases land
+/// where that model does, over 0-30 s, water 11.54, oil 12.22 and glycerin 11.00 deg, and
+/// glycerin at two, three and five times its viscosity 12.05, 12.82 and 13.97 (the SPEC). Without the
+/// friction the two models agree to 1.1-1.7 %; with the thin layers they must agree as
+/// closely (3 %). The case's own `laminar` friction, the exact channel coefficient, must
+/// answer glycerin's viscosity far more strongly than the thin layers' `sqrt(nu)`.
+#[test]
+fn thin_layer_friction_reproduces_the_independent_shallow_water_models_viscosity_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |liquid: &str, friction: &str, mu_factor: f64| -> f64 {
+        let case = std::fs::read_to_string(root().join(format!("cases/spheric9_{liquid}_sw.json"))).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
+        v["end_time"] = serde_json::json!(30.0);
+        v["structure"]["mass_motion"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+        if v.get("reference").is_some() {
+            v["reference"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+        }
+        v["output"]["plot"] = serde_json::json!(false);
+        v["fluid"]["friction"] = serde_json::json!(friction);
+        if mu_factor != 1.0 {
+            v["fluid"]["liquid"] = serde_json::json!({"density": 1261.0, "dynamic_viscosity": 0.934 * mu_factor});
+        }
+        let tag = format!("{liquid}_{friction}_{mu_factor}");
+        let p = dir.path().join(format!("{tag}.json"));
+        std::fs::write(&p, v.to_string()).unwrap();
+        let out = slosh(&["run", p.to_str().unwrap(), "--quiet", "--out", dir.path().join(&tag).to_str().unwrap()]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        json(&dir.path().join(&tag).join("summary.json"))["max_abs_phi_deg"]["0-30"].as_f64().unwrap()
+    };
+    for (liquid, factor, independent) in [("water", 1.0, 11.54), ("oil", 1.0, 12.22), ("glycerin", 1.0, 11.00), ("glycerin", 2.0, 12.05), ("glycerin", 3.0, 12.82), ("glycerin", 5.0, 13.97)] {
+        let ours = run(liquid, "thin_layer", factor);
+        let e = ours / independent - 1.0;
+        eprintln!("{liquid} x{factor} viscosity, thin layers: {ours:.2} deg against the independent model's {independent} ({:+.1} %)", 100.0 * e);
+        assert!(e.abs() < 0.03, "{liquid} x{factor}: {ours} against {independent}");
+    }
+    // The exact channel coefficient: glycerin's roll answers doubling the viscosity by far
+    // more than the thin layers do (the SPEC's 11.00 -> 12.05, +1.05 deg).
+    let (l1, l2) = (run("glycerin", "laminar", 1.0), run("glycerin", "laminar", 2.0));
+    eprintln!("glycerin, exact layers: {l1:.2} deg, at twice the viscosity {l2:.2} deg");
+    assert!(l2 - l1 > 3.0, "{l1} -> {l2}");
 }

@@ -159,6 +159,13 @@ pub enum SwFriction {
     Laminar,
     /// The larger of the laminar rate and the quadratic `c_f |u| (1/h + 2/b)`.
     Turbulent,
+    /// The thin-layer limit of the laminar layers, damping only: `omega delta / b` for
+    /// the front and back walls and `omega delta / (2 h)` for the bottom, `delta =
+    /// sqrt(2 nu / omega)`, no added mass, at every depth (no film limit). A comparison
+    /// option (the boundary-layer friction of simpler depth-averaged models): valid only
+    /// where `delta` is small against `b / 2` and `h`, which glycerin's 21 mm layer in
+    /// the 62 mm tank is not.
+    ThinLayer,
 }
 
 /// The time integration of the shallow-water scheme.
@@ -420,11 +427,16 @@ impl ShallowWater {
         let x: Vec<f64> = (0..n).map(|i| -0.5 * params.length + (i as f64 + 0.5) * dx).collect();
         let omega = first_sloshing_frequency(params.g, params.length, params.fill);
         let viscous = params.friction != SwFriction::None && params.nu > 0.0;
-        let walls = if viscous {
+        let thin = params.friction == SwFriction::ThinLayer;
+        // The thin layers' damping rate per unit of `1/gap`: omega delta.
+        let omega_delta = (2.0 * params.nu * omega).sqrt();
+        let walls = if !viscous {
+            (0.0, 0.0)
+        } else if thin {
+            (omega_delta / params.depth, 0.0)
+        } else {
             let l = friction_coefficient(params.nu, params.depth, omega);
             (l.re, l.im / omega)
-        } else {
-            (0.0, 0.0)
         };
         let (h0, dl, m) = ((1e-7f64).ln(), 0.02, 1200); // 1e-7 m .. 2.6e3 m
         let table = (0..m)
@@ -433,6 +445,9 @@ impl ShallowWater {
                     return (0.0, 0.0);
                 }
                 let h = (h0 + dl * k as f64).exp();
+                if thin {
+                    return (omega_delta / (2.0 * h), 0.0);
+                }
                 let l = friction_coefficient(params.nu, 2.0 * h, omega);
                 (l.re, l.im / omega)
             })
@@ -570,8 +585,9 @@ impl ShallowWater {
         }
         let s = ((h.max(1e-12)).ln() - h0) / dl;
         if s <= 0.0 {
-            // The laminar film: 3 nu / h^2, added mass 1/5.
-            return (3.0 * self.params.nu / (h * h).max(1e-24), 0.2);
+            // The laminar film: 3 nu / h^2, added mass 1/5 (none in the thin-layer limit).
+            let mass = if self.params.friction == SwFriction::ThinLayer { 0.0 } else { 0.2 };
+            return (3.0 * self.params.nu / (h * h).max(1e-24), mass);
         }
         let k = (s as usize).min(tab.len() - 2);
         let f = (s - k as f64).min(1.0);
@@ -1275,6 +1291,37 @@ mod tests {
             }
             if !avx512 {
                 eprintln!("this CPU has no AVX-512: the AVX2 and portable steps were compared");
+            }
+        }
+    }
+
+    /// The thin-layer friction: the walls' `omega delta / b` and the bottom's
+    /// `omega delta / (2 h)` from its table (within the interpolation's error), no added
+    /// mass, at depths below `3 delta` too (where the exact layer would be the film's
+    /// larger `3 nu / h^2`); and the laminar friction's
+    /// thin-layer limit for water, the exact coefficient's first correction apart.
+    #[test]
+    fn thin_layer_rates_are_the_stokes_layers_without_added_mass() {
+        for nu in [8.96e-7, 7.4e-4] {
+            let params = ShallowWaterParams { friction: SwFriction::ThinLayer, nu, ..Default::default() };
+            let sw = ShallowWater::new(params).unwrap();
+            let omega = first_sloshing_frequency(params.g, params.length, params.fill);
+            let od = (2.0 * nu * omega).sqrt();
+            assert_eq!(sw.wall_coefficients(), (od / params.depth, 0.0));
+            for h in [0.092, 0.03, 0.005, 1e-5] {
+                let (d, m) = sw.bottom_coefficients(h);
+                let expected = od / (2.0 * h);
+                // Linear in ln h over steps of 0.02: at most 0.02^2 / 8 = 5e-5 for 1/h.
+                assert!((d / expected - 1.0).abs() < 6e-5, "nu {nu} h {h}: {d} against {expected}");
+                assert_eq!(m, 0.0);
+            }
+            let laminar = ShallowWater::new(ShallowWaterParams { nu, ..Default::default() }).unwrap().wall_coefficients();
+            let eps = (2.0 * nu / omega).sqrt() / params.depth;
+            if nu < 1e-6 {
+                assert!((laminar.0 / (od / params.depth) - 1.0 - 2.0 * eps).abs() < 5.0 * eps * eps, "{laminar:?}");
+            } else {
+                // Glycerin's 21 mm layers in the 62 mm gap: the exact damping is about twice the thin layers'.
+                assert!(laminar.0 / (od / params.depth) > 2.0, "{laminar:?}");
             }
         }
     }
