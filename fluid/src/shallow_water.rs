@@ -67,7 +67,9 @@
 //! bottom dries). `laminar` (default) is this; `turbulent` takes the larger of it and a
 //! quadratic law `c_f |u| u` per wall (`c_f = 0.005`, a smooth wall's oscillatory
 //! friction factor at the Reynolds numbers of water here, `U h / nu ~ 5e4`): rate
-//! `c_f |u| (1/h + 2/b)`; `none` is inviscid. What the walls take from the liquid is a
+//! `c_f |u| (1/h + 2/b)`; `thin_layer` is the thin-layer limit, damping only (`omega
+//! delta / b` of the walls, `omega delta / (2h)` of the bottom, no added mass: the
+//! friction of simpler depth-averaged models, kept for comparison); `none` is inviscid. What the walls take from the liquid is a
 //! force on the tank, in the moment.
 //!
 //! # Dispersion correction (`dispersion_correction`, off by default)
