@@ -73,6 +73,7 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
         // docs/results/sph_3d.md: the coupled 3D runs at the `3d` preset (2026-12-17).
         ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56), STORED_SOURCE_3D)],
         ("glycerin", "sph3d") => vec![(8, Some(12.67), Some(13.78), None, STORED_SOURCE_3D)],
+        ("oil", "sph3d") => vec![(8, Some(11.37), Some(13.05), None, STORED_SOURCE_3D)],
         _ => vec![],
     }
 }

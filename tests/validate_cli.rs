@@ -130,7 +130,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     // Only the empty tanks run: the SPH figures are the stored ones.
-    let out = slosh(&["validate", "spheric9", "--models", "sph,sph_nofriction,sph3d", "--liquids", "water,glycerin", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
+    let out = slosh(&["validate", "spheric9", "--models", "sph,sph_nofriction,sph3d", "--liquids", "water,oil,glycerin", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&a.join("validation.json"));
     // The stored figures as the documents record them: the benchmark's water at 12
@@ -177,8 +177,12 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
         assert!(r3["note"].as_str().unwrap().contains("not converged"), "{}", r3["note"]);
     }
     // The 3D glycerin run, from the table of the `3d` preset's conditions (max 0-20 /
-    // 0-30 / 0-31.5), and the 2D glycerin without the friction run beside it.
+    // 0-30 / 0-31.5), and the 2D glycerin without the friction run beside it; the 3D oil
+    // run from the same table.
     for (q, slash) in [("max_0_20", 0), ("max_0_30", 1)] {
+        let want = doc_figure("sph_3d.md", "oil", 3, slash);
+        let r3 = row(&v, "oil", "sph3d", q);
+        assert!((r3["s"].as_f64().unwrap() - want).abs() < 1e-12, "oil sph3d {q}: {} vs sph_3d.md {want}", r3["s"]);
         let want = doc_figure("sph_3d.md", "glycerin", 3, slash);
         let r3 = row(&v, "glycerin", "sph3d", q);
         assert!((r3["s"].as_f64().unwrap() - want).abs() < 1e-12, "glycerin sph3d {q}: {} vs sph_3d.md {want}", r3["s"]);
