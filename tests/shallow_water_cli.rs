@@ -7,6 +7,21 @@ mod common;
 
 use common::*;
 
+/// The coupled shallow-water case of `liquid`, run to `end_time`, with its data files'
+/// paths made absolute (the run's case lives in a temporary folder) and no plot.
+fn coupled_sw_case(liquid: &str, end_time: f64) -> serde_json::Value {
+    let case = std::fs::read_to_string(root().join(format!("cases/spheric9_{liquid}_sw.json"))).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
+    let record = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+    v["end_time"] = serde_json::json!(end_time);
+    v["structure"]["mass_motion"]["file"] = record.clone();
+    if v.get("reference").is_some() {
+        v["reference"]["file"] = record;
+    }
+    v["output"]["plot"] = serde_json::json!(false);
+    v
+}
+
 #[test]
 fn static_tilt_5deg_sw_gives_the_exact_moment() {
     let dir = tempfile::tempdir().unwrap();
@@ -26,12 +41,7 @@ fn static_tilt_5deg_sw_gives_the_exact_moment() {
 #[test]
 fn a_short_coupled_water_run_is_finite_and_rolls() {
     let dir = tempfile::tempdir().unwrap();
-    let case = std::fs::read_to_string(root().join("cases/spheric9_water_sw.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
-    v["end_time"] = serde_json::json!(3.0);
-    v["structure"]["mass_motion"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
-    v["reference"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
-    v["output"]["plot"] = serde_json::json!(false);
+    let v = coupled_sw_case("water", 3.0);
     let p = dir.path().join("c.json");
     std::fs::write(&p, v.to_string()).unwrap();
     let out = slosh(&["run", p.to_str().unwrap(), "--quiet", "--out", dir.path().join("o").to_str().unwrap()]);
@@ -133,14 +143,7 @@ fn the_bench_rows_count_the_liquids_steps_and_evaluations() {
 fn thin_layer_friction_reproduces_the_independent_shallow_water_models_viscosity_series() {
     let dir = tempfile::tempdir().unwrap();
     let run = |liquid: &str, friction: &str, mu_factor: f64| -> f64 {
-        let case = std::fs::read_to_string(root().join(format!("cases/spheric9_{liquid}_sw.json"))).unwrap();
-        let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
-        v["end_time"] = serde_json::json!(30.0);
-        v["structure"]["mass_motion"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
-        if v.get("reference").is_some() {
-            v["reference"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
-        }
-        v["output"]["plot"] = serde_json::json!(false);
+        let mut v = coupled_sw_case(liquid, 30.0);
         v["fluid"]["friction"] = serde_json::json!(friction);
         if mu_factor != 1.0 {
             v["fluid"]["liquid"] = serde_json::json!({"density": 1261.0, "dynamic_viscosity": 0.934 * mu_factor});
