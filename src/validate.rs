@@ -92,11 +92,19 @@ const SPH_INPUT_ROLES: [&str; 5] = ["fill+", "fill-", "visc+", "visc-", "rig_fit
 fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
     const IDENTIFY: &str = "docs/results/identify.md (the water case with the fitted rig K_df, B_phi, I0+S_G, 2026-12-13)";
     const SPOT: &str = "docs/results/validation.md (SPH spot-checks of the inputs, 2026-12-17)";
+    const SPOT_EVENING: &str = "docs/results/validation.md (SPH spot-checks of the inputs: water's viscosity and oil, 2026-12-17 evening)";
     match (liquid, model) {
         ("water", "sph") => vec![
             ("rig_fitted", Some(9.05), Some(10.95), Some(2.20), IDENTIFY),
             ("fill+", Some(10.03), Some(12.35), Some(2.56), SPOT),
             ("fill-", Some(10.10), Some(12.38), Some(2.45), SPOT),
+            ("visc+", Some(10.08), Some(12.32), Some(2.45), SPOT_EVENING),
+            ("visc-", Some(9.98), Some(12.00), Some(2.42), SPOT_EVENING),
+        ],
+        ("oil", "sph") => vec![
+            ("rig_fitted", Some(9.80), Some(10.93), None, SPOT_EVENING),
+            ("fill+", Some(10.34), Some(11.56), None, SPOT_EVENING),
+            ("fill-", Some(10.49), Some(11.68), None, SPOT_EVENING),
         ],
         ("glycerin", "sph") => vec![("visc+", Some(13.46), Some(14.57), None, SPOT), ("visc-", Some(10.79), Some(11.35), None, SPOT)],
         _ => vec![],

@@ -150,18 +150,24 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert!((fill - (fp - nominal).abs().max((fm - nominal).abs())).abs() < 1e-12, "{fill} from {fp}, {fm}");
     assert!(r["note"].as_str().unwrap().contains("fill: not monotone"), "{}", r["note"]);
     let src = r["input_source"].as_str().unwrap();
-    assert!(src.starts_with("own spot-checks: fill, rig fitted"), "{src}");
+    // Water's viscosity +-16 %, as validation.md records the pair: a central difference
+    // (the pair brackets the nominal).
+    let (vp, vm) = (doc_figure("validation.md", "`water_sph_visc+`", 3, 0), doc_figure("validation.md", "`water_sph_visc-`", 3, 0));
+    assert!((vp - nominal) * (vm - nominal) < 0.0, "the stored viscosity pair brackets the nominal: {vp} {vm} around {nominal}");
+    let visc = c["viscosity"].as_f64().unwrap();
+    assert!((visc - (vp - vm).abs() / 2.0).abs() < 1e-12, "{visc} from {vp}, {vm}");
+    assert!(src.starts_with("own spot-checks: fill, viscosity, rig fitted"), "{src}");
     // With no shallow-water samples in the study the other inputs have no figure, and
     // u_input is the spot-checks' alone.
-    assert!(c["rig (K_df, B_phi, I0+S_G, correlated)"].is_null() && c["viscosity"].is_null(), "{c}");
-    assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill).sqrt()).abs() < 1e-12);
+    assert!(c["rig (K_df, B_phi, I0+S_G, correlated)"].is_null(), "{c}");
+    assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill + visc * visc).sqrt()).abs() < 1e-12);
     // The spot-checks without a stored run are listed as jobs, with the cheap models'
     // overrides, and not run.
     let plan = json(&a.join("plan.json"));
     let smp = |id: &str| plan["samples"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap_or_else(|| panic!("no sample {id}")).clone();
     let fitted_smp = smp("water_sph_rig_fitted");
     assert!(fitted_smp["stored"]["source"].as_str().unwrap().contains("identify.md"));
-    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", false)] {
+    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", true), ("glycerin_sph_fill-", "fluid.tank.fill=0.091", false)] {
         let s = smp(id);
         assert!(s["overrides"].as_array().unwrap().iter().any(|o| o.as_str().unwrap().contains(set)), "{id}: {}", s["overrides"]);
         assert_eq!(s["run"], false, "{id}");
