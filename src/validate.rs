@@ -61,6 +61,7 @@ pub const DRIVE_PERIOD_S: f64 = 1.957;
 fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
     const B: &str = STORED_SOURCE;
     const NOFRICTION16: &str = "docs/results/validation.md (the 2D SPH water without the friction at 16 across, 2026-12-17)";
+    const NOFRICTION_EVENING: &str = "docs/results/validation.md (the 2D SPH without the friction, finer levels run 2026-12-17 evening)";
     const WATER12: &str = "docs/results/benchmark.md (0-30 s) and sph_3d.md (0-20 s and RMS: the re-run beside the 3D water, 2026-12-17)";
     const OIL: &str = "docs/results/sph_3d.md (the 2D oil beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
     const GLY: &str = "docs/results/sph_3d.md (the 2D glycerin beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
@@ -69,8 +70,8 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
         ("oil", "sph") => vec![(24, Some(10.31), Some(11.77), None, B), (12, Some(10.40), Some(11.80), None, B)],
         ("glycerin", "sph") => vec![(24, Some(12.20), Some(12.91), None, B), (12, Some(12.25), Some(12.99), None, B)],
         ("water", "sph_nofriction") => vec![(16, Some(10.54), Some(12.75), Some(2.72), NOFRICTION16), (12, Some(10.64), Some(12.88), Some(2.83), WATER12)],
-        ("oil", "sph_nofriction") => vec![(12, Some(10.22), Some(12.32), None, OIL)],
-        ("glycerin", "sph_nofriction") => vec![(12, Some(8.00), Some(8.70), None, GLY)],
+        ("oil", "sph_nofriction") => vec![(16, Some(10.27), Some(12.23), None, NOFRICTION_EVENING), (12, Some(10.22), Some(12.32), None, OIL)],
+        ("glycerin", "sph_nofriction") => vec![(16, Some(7.96), Some(8.64), None, NOFRICTION_EVENING), (12, Some(8.00), Some(8.70), None, GLY)],
         // docs/results/sph_3d.md: the coupled 3D runs at the `3d` preset (2026-12-17).
         ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56), STORED_SOURCE_3D)],
         ("glycerin", "sph3d") => vec![(8, Some(12.67), Some(13.78), None, STORED_SOURCE_3D)],
