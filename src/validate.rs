@@ -69,7 +69,11 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
         ("water", "sph") => vec![(24, Some(10.27), Some(12.47), Some(2.49), B), (16, None, Some(12.23), Some(2.41), B), (12, Some(10.03), Some(12.18), Some(2.51), B)],
         ("oil", "sph") => vec![(24, Some(10.31), Some(11.77), None, B), (12, Some(10.40), Some(11.80), None, B)],
         ("glycerin", "sph") => vec![(24, Some(12.20), Some(12.91), None, B), (12, Some(12.25), Some(12.99), None, B)],
-        ("water", "sph_nofriction") => vec![(16, Some(10.54), Some(12.75), Some(2.72), NOFRICTION16), (12, Some(10.64), Some(12.88), Some(2.83), WATER12)],
+        ("water", "sph_nofriction") => vec![
+            (24, Some(10.00), Some(11.77), Some(2.42), NOFRICTION_EVENING),
+            (16, Some(10.54), Some(12.75), Some(2.72), NOFRICTION16),
+            (12, Some(10.64), Some(12.88), Some(2.83), WATER12),
+        ],
         ("oil", "sph_nofriction") => vec![(16, Some(10.27), Some(12.23), None, NOFRICTION_EVENING), (12, Some(10.22), Some(12.32), None, OIL)],
         ("glycerin", "sph_nofriction") => vec![(16, Some(7.96), Some(8.64), None, NOFRICTION_EVENING), (12, Some(8.00), Some(8.70), None, GLY)],
         // docs/results/sph_3d.md: the coupled 3D runs at the `3d` preset (2026-12-17).

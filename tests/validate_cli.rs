@@ -204,9 +204,15 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
         let want = doc_figure("validation.md", "`water_sph_nofriction_res16`", col, 0);
         assert!((o16["max_deg"][k].as_f64().unwrap() - want).abs() < 1e-12, "res16 max {k}: {} vs validation.md {want}", o16["max_deg"][k]);
     }
+    // With the 24-across level (validation.md) the series has three levels, finest first,
+    // and its differences grow (12.88, 12.75, 11.77): no GCI, the bound of 3 x the
+    // largest difference from the finest.
     let nf = &row(&v, "water", "sph_nofriction", "max_0_30")["numerical"];
-    assert_eq!(nf["convergence"], "two_levels", "{nf}");
-    assert!((nf["levels"][0]["value"].as_f64().unwrap() - doc_figure("validation.md", "`water_sph_nofriction_res16`", 3, 0)).abs() < 1e-12, "{nf}");
+    assert_eq!(nf["convergence"], "divergent", "{nf}");
+    let (n24, n16) = (doc_figure("validation.md", "`water_sph_nofriction_res24`", 3, 0), doc_figure("validation.md", "`water_sph_nofriction_res16`", 3, 0));
+    assert!((nf["levels"][0]["value"].as_f64().unwrap() - n24).abs() < 1e-12 && (nf["levels"][1]["value"].as_f64().unwrap() - n16).abs() < 1e-12, "{nf}");
+    let coarsest = nf["levels"][2]["value"].as_f64().unwrap();
+    assert!((nf["expanded"].as_f64().unwrap() - 3.0 * (coarsest - n24).abs().max((n16 - n24).abs())).abs() < 1e-9, "{nf}");
     assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
     assert!(o.iter().filter(|x| x["id"].as_str().unwrap().starts_with("water_sph")).all(|x| x["status"] == "stored" || x["status"] == "not_run"));
