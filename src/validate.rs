@@ -62,11 +62,17 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
     const B: &str = STORED_SOURCE;
     const NOFRICTION16: &str = "docs/results/validation.md (the 2D SPH water without the friction at 16 across, 2026-12-17)";
     const NOFRICTION_EVENING: &str = "docs/results/validation.md (the 2D SPH without the friction, finer levels run 2026-12-17 evening)";
+    const WATER36: &str = "docs/results/validation.md (the 2D SPH water at 36 across, 2026-12-17 night)";
     const WATER12: &str = "docs/results/benchmark.md (0-30 s) and sph_3d.md (0-20 s and RMS: the re-run beside the 3D water, 2026-12-17)";
     const OIL: &str = "docs/results/sph_3d.md (the 2D oil beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
     const GLY: &str = "docs/results/sph_3d.md (the 2D glycerin beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
     match (liquid, model) {
-        ("water", "sph") => vec![(24, Some(10.27), Some(12.47), Some(2.49), B), (16, None, Some(12.23), Some(2.41), B), (12, Some(10.03), Some(12.18), Some(2.51), B)],
+        ("water", "sph") => vec![
+            (36, Some(10.47), Some(12.57), Some(2.64), WATER36),
+            (24, Some(10.27), Some(12.47), Some(2.49), B),
+            (16, None, Some(12.23), Some(2.41), B),
+            (12, Some(10.03), Some(12.18), Some(2.51), B),
+        ],
         ("oil", "sph") => vec![(24, Some(10.31), Some(11.77), None, B), (12, Some(10.40), Some(11.80), None, B)],
         ("glycerin", "sph") => vec![(24, Some(12.20), Some(12.91), None, B), (12, Some(12.25), Some(12.99), None, B)],
         ("water", "sph_nofriction") => vec![
@@ -88,8 +94,10 @@ const STORED_SOURCE: &str = "docs/results/benchmark.md (slosh benchmark spheric9
 const STORED_SOURCE_3D: &str = "docs/results/sph_3d.md (the coupled 3D run, `3d` preset, 2026-12-17)";
 
 /// The inputs the 2D SPH (with the wall friction, 12 across) is spot-checked on, by the
-/// role of the cheap models' sample with the same overrides.
-const SPH_INPUT_ROLES: [&str; 5] = ["fill+", "fill-", "visc+", "visc-", "rig_fitted"];
+/// role of the cheap models' sample with the same overrides: the fill, the viscosity, the
+/// rig fitted to the empty record, and the rig's three groups each moved by its standard
+/// uncertainty (combined with their correlations as for the cheap models).
+const SPH_INPUT_ROLES: [&str; 11] = ["fill+", "fill-", "visc+", "visc-", "rig_fitted", "rig0+", "rig0-", "rig1+", "rig1-", "rig2+", "rig2-"];
 
 /// 2D SPH spot-checks of the inputs (12 across, the wall friction on; one input moved at a
 /// time, the overrides of the cheap models' sample of the same role): role, max |phi| 0-20
@@ -97,6 +105,7 @@ const SPH_INPUT_ROLES: [&str; 5] = ["fill+", "fill-", "visc+", "visc-", "rig_fit
 fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
     const IDENTIFY: &str = "docs/results/identify.md (the water case with the fitted rig K_df, B_phi, I0+S_G, 2026-12-13)";
     const SPOT: &str = "docs/results/validation.md (SPH spot-checks of the inputs, 2026-12-17)";
+    const SPOT_NIGHT: &str = "docs/results/validation.md (SPH spot-checks of the inputs: the rig's groups and oil's viscosity, 2026-12-17 night)";
     const SPOT_EVENING: &str = "docs/results/validation.md (SPH spot-checks of the inputs: water's viscosity and oil, 2026-12-17 evening)";
     match (liquid, model) {
         ("water", "sph") => vec![
@@ -105,11 +114,25 @@ fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64
             ("fill-", Some(10.10), Some(12.38), Some(2.45), SPOT),
             ("visc+", Some(10.08), Some(12.32), Some(2.45), SPOT_EVENING),
             ("visc-", Some(9.98), Some(12.00), Some(2.42), SPOT_EVENING),
+            ("rig0+", Some(9.44), Some(11.38), Some(2.27), SPOT_NIGHT),
+            ("rig0-", Some(10.53), Some(12.71), Some(2.63), SPOT_NIGHT),
+            ("rig1+", Some(9.86), Some(11.95), Some(2.45), SPOT_NIGHT),
+            ("rig1-", Some(10.23), Some(12.54), Some(2.58), SPOT_NIGHT),
+            ("rig2+", Some(10.03), Some(12.15), Some(2.46), SPOT_NIGHT),
+            ("rig2-", Some(10.27), Some(12.42), Some(2.57), SPOT_NIGHT),
         ],
         ("oil", "sph") => vec![
             ("rig_fitted", Some(9.80), Some(10.93), None, SPOT_EVENING),
             ("fill+", Some(10.34), Some(11.56), None, SPOT_EVENING),
             ("fill-", Some(10.49), Some(11.68), None, SPOT_EVENING),
+            ("visc+", Some(10.49), Some(11.78), None, SPOT_NIGHT),
+            ("visc-", Some(10.29), Some(11.58), None, SPOT_NIGHT),
+            ("rig0+", Some(10.20), Some(11.52), None, SPOT_NIGHT),
+            ("rig0-", Some(10.57), Some(11.98), None, SPOT_NIGHT),
+            ("rig1+", Some(10.27), Some(11.53), None, SPOT_NIGHT),
+            ("rig1-", Some(10.47), Some(11.89), None, SPOT_NIGHT),
+            ("rig2+", Some(10.36), Some(11.75), None, SPOT_NIGHT),
+            ("rig2-", Some(10.44), Some(11.74), None, SPOT_NIGHT),
         ],
         ("glycerin", "sph") => vec![("visc+", Some(13.46), Some(14.57), None, SPOT), ("visc-", Some(10.79), Some(11.35), None, SPOT)],
         _ => vec![],
@@ -841,10 +864,16 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                         get(&id(&role), q).map(|v| (k, Level { h: *h, value: v }))
                     })
                     .collect();
-                // The three finest levels that exist (or two), with the nominal among them.
+                // The three finest levels that exist (or two) when the nominal is among
+                // them, else the two finest and the nominal: the fine end sets the order
+                // and the extrapolated value, and the GCI is that of the nominal's value.
                 let mut pick: Vec<(usize, Level)> = lv.clone();
-                while pick.len() > 3 {
-                    pick.remove(0);
+                if pick.len() > 3 {
+                    let np = pick.iter().position(|(k, _)| *k == nominal);
+                    pick = match np {
+                        Some(np) if np > 2 => vec![pick[0], pick[1], pick[np]],
+                        _ => pick.into_iter().take(3).collect(),
+                    };
                 }
                 let nom_pos = pick.iter().position(|(k, _)| *k == nominal);
                 let numerical = match nom_pos {

@@ -156,11 +156,46 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert!((vp - nominal) * (vm - nominal) < 0.0, "the stored viscosity pair brackets the nominal: {vp} {vm} around {nominal}");
     let visc = c["viscosity"].as_f64().unwrap();
     assert!((visc - (vp - vm).abs() / 2.0).abs() < 1e-12, "{visc} from {vp}, {vm}");
-    assert!(src.starts_with("own spot-checks: fill, viscosity, rig fitted"), "{src}");
-    // With no shallow-water samples in the study the other inputs have no figure, and
-    // u_input is the spot-checks' alone.
-    assert!(c["rig (K_df, B_phi, I0+S_G, correlated)"].is_null(), "{c}");
-    assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill + visc * visc).sqrt()).abs() < 1e-12);
+    assert!(src.starts_with("own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -"), "{src}");
+    // The rig's three groups, each moved by its standard uncertainty, as validation.md
+    // records the six runs: half the difference of each pair, combined with the
+    // correlations `slosh identify` fitted (tests/data/validate_rig.json).
+    let corr: Vec<Vec<f64>> = serde_json::from_value(json(&root().join("tests/data/validate_rig.json"))["rig"]["correlation"].clone()).unwrap();
+    let rig_from_doc = |liquid: &str| {
+        let e: Vec<f64> = (0..3).map(|k| (doc_figure("validation.md", &format!("`{liquid}_sph_rig{k}+`"), 3, 0) - doc_figure("validation.md", &format!("`{liquid}_sph_rig{k}-`"), 3, 0)) / 2.0).collect();
+        assert!(e[0] < 0.0 && e[1] < 0.0, "{liquid}: more rig friction, less roll: {e:?}");
+        let mut var = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                var += e[i] * e[j] * if i == j { 1.0 } else { corr[i][j] };
+            }
+        }
+        var.sqrt()
+    };
+    let rig_corr = c["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
+    assert!((rig_corr - rig_from_doc("water")).abs() < 1e-12, "{rig_corr} vs validation.md's water rig runs");
+    let oil_rig = row(&v, "oil", "sph", "max_0_30")["input_components"]["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
+    assert!((oil_rig - rig_from_doc("oil")).abs() < 1e-12, "{oil_rig} vs validation.md's oil rig runs");
+    // Every input of the water's 2D SPH row is its own: u_input is the spot-checks' alone.
+    assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill + visc * visc + rig_corr * rig_corr).sqrt()).abs() < 1e-12);
+    // Oil's own spot-checks, as validation.md records them: the fill pair lowers the
+    // roll both ways (the larger one-sided change), the fitted rig by |d| / sqrt 3.
+    let ro = row(&v, "oil", "sph", "max_0_30");
+    let oil_nominal = doc_figure("validation.md", "`oil_sph_nominal`", 3, 0);
+    assert!((ro["s"].as_f64().unwrap() - oil_nominal).abs() < 1e-12, "{} vs validation.md {oil_nominal}", ro["s"]);
+    assert!((oil_nominal - doc_figure("benchmark.md", "oil", 2, 0)).abs() < 1e-12, "validation.md's oil nominal is benchmark.md's");
+    let (op, om) = (doc_figure("validation.md", "`oil_sph_fill+`", 3, 0), doc_figure("validation.md", "`oil_sph_fill-`", 3, 0));
+    assert!(op < oil_nominal && om < oil_nominal, "oil's stored fill pair both lower the roll: {op} {om} around {oil_nominal}");
+    let oc = &ro["input_components"];
+    assert!((oc["fill +-1 mm"].as_f64().unwrap() - (oil_nominal - op.min(om))).abs() < 1e-12, "{oc}");
+    let of = doc_figure("validation.md", "`oil_sph_rig_fitted`", 3, 0);
+    assert!((oc["rig: document vs fitted (|d|/sqrt 3)"].as_f64().unwrap() - (of - oil_nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{oc}");
+    // Oil's viscosity +-20 %: both lower the 0-30 s maximum too, the larger change taken.
+    let (ovp, ovm) = (doc_figure("validation.md", "`oil_sph_visc+`", 3, 0), doc_figure("validation.md", "`oil_sph_visc-`", 3, 0));
+    assert!(ovp < oil_nominal && ovm < oil_nominal, "{ovp} {ovm} around {oil_nominal}");
+    assert!((oc["viscosity"].as_f64().unwrap() - (oil_nominal - ovp.min(ovm))).abs() < 1e-12, "{oc}");
+    assert!(ro["note"].as_str().unwrap().contains("viscosity: not monotone"), "{}", ro["note"]);
+    assert_eq!(ro["input_source"], "own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -");
     // The spot-checks without a stored run are listed as jobs, with the cheap models'
     // overrides, and not run.
     let plan = json(&a.join("plan.json"));
