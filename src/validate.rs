@@ -93,11 +93,13 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
 const STORED_SOURCE: &str = "docs/results/benchmark.md (slosh benchmark spheric9, 2026-12-13)";
 const STORED_SOURCE_3D: &str = "docs/results/sph_3d.md (the coupled 3D run, `3d` preset, 2026-12-17)";
 
-/// The inputs the 2D SPH (with the wall friction, 12 across) is spot-checked on, by the
-/// role of the cheap models' sample with the same overrides: the fill, the viscosity, the
-/// rig fitted to the empty record, and the rig's three groups each moved by its standard
-/// uncertainty (combined with their correlations as for the cheap models).
-const SPH_INPUT_ROLES: [&str; 11] = ["fill+", "fill-", "visc+", "visc-", "rig_fitted", "rig0+", "rig0-", "rig1+", "rig1-", "rig2+", "rig2-"];
+/// Whether the 2D SPH (with the wall friction, 12 across) is spot-checked on the input of
+/// this role (the cheap models' sample with the same overrides): every input moved one
+/// at a time (the fill, the viscosity, each rig group, the fitted rig) except the raw
+/// mass motion, an experimental component the shallow water gives.
+fn sph_spot_checked(role: &str) -> bool {
+    role != "drive_raw"
+}
 
 /// 2D SPH spot-checks of the inputs (12 across, the wall friction on; one input moved at a
 /// time, the overrides of the cheap models' sample of the same role): role, max |phi| 0-20
@@ -513,7 +515,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
                 // run where one exists.
                 if model == "sph" {
                     let spots = stored_sph_inputs(liquid, model);
-                    for (role, extra, empty) in inputs.iter().filter(|i| SPH_INPUT_ROLES.contains(&i.0.as_str())) {
+                    for (role, extra, empty) in inputs.iter().filter(|i| sph_spot_checked(&i.0)) {
                         let st = spots.iter().find(|r| r.0 == role).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: r.4.into() });
                         samples.push(mk(role, extra.clone(), None, empty, runs, st));
                     }
@@ -867,15 +869,10 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 // The three finest levels that exist (or two) when the nominal is among
                 // them, else the two finest and the nominal: the fine end sets the order
                 // and the extrapolated value, and the GCI is that of the nominal's value.
-                let mut pick: Vec<(usize, Level)> = lv.clone();
-                if pick.len() > 3 {
-                    let np = pick.iter().position(|(k, _)| *k == nominal);
-                    pick = match np {
-                        Some(np) if np > 2 => vec![pick[0], pick[1], pick[np]],
-                        _ => pick.into_iter().take(3).collect(),
-                    };
-                }
-                let nom_pos = pick.iter().position(|(k, _)| *k == nominal);
+                let (pick, nom_pos): (Vec<(usize, Level)>, _) = match lv.iter().position(|(k, _)| *k == nominal) {
+                    Some(np) if np > 2 => (vec![lv[0], lv[1], lv[np]], Some(2)),
+                    np => (lv.iter().take(3).copied().collect(), np),
+                };
                 let numerical = match nom_pos {
                     Some(np) if pick.len() >= 2 => vv::numerical_uncertainty(&pick.iter().map(|p| p.1).collect::<Vec<_>>(), np, p_formal).ok(),
                     _ => None,

@@ -174,8 +174,6 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     };
     let rig_corr = c["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
     assert!((rig_corr - rig_from_doc("water")).abs() < 1e-12, "{rig_corr} vs validation.md's water rig runs");
-    let oil_rig = row(&v, "oil", "sph", "max_0_30")["input_components"]["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
-    assert!((oil_rig - rig_from_doc("oil")).abs() < 1e-12, "{oil_rig} vs validation.md's oil rig runs");
     // Every input of the water's 2D SPH row is its own: u_input is the spot-checks' alone.
     assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill + visc * visc + rig_corr * rig_corr).sqrt()).abs() < 1e-12);
     // Oil's own spot-checks, as validation.md records them: the fill pair lowers the
@@ -195,6 +193,8 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert!(ovp < oil_nominal && ovm < oil_nominal, "{ovp} {ovm} around {oil_nominal}");
     assert!((oc["viscosity"].as_f64().unwrap() - (oil_nominal - ovp.min(ovm))).abs() < 1e-12, "{oc}");
     assert!(ro["note"].as_str().unwrap().contains("viscosity: not monotone"), "{}", ro["note"]);
+    let oil_rig = oc["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
+    assert!((oil_rig - rig_from_doc("oil")).abs() < 1e-12, "{oil_rig} vs validation.md's oil rig runs");
     assert_eq!(ro["input_source"], "own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -");
     // The spot-checks without a stored run are listed as jobs, with the cheap models'
     // overrides, and not run.
