@@ -109,6 +109,7 @@ fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64
     const SPOT: &str = "docs/results/validation.md (SPH spot-checks of the inputs, 2026-12-17)";
     const SPOT_NIGHT: &str = "docs/results/validation.md (SPH spot-checks of the inputs: the rig's groups and oil's viscosity, 2026-12-17 night)";
     const SPOT_EVENING: &str = "docs/results/validation.md (SPH spot-checks of the inputs: water's viscosity and oil, 2026-12-17 evening)";
+    const SPOT_GLYCERIN: &str = "docs/results/validation.md (SPH spot-checks of the inputs: glycerin's fill, fitted rig and rig groups, 2026-12-18)";
     match (liquid, model) {
         ("water", "sph") => vec![
             ("rig_fitted", Some(9.05), Some(10.95), Some(2.20), IDENTIFY),
@@ -136,7 +137,19 @@ fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64
             ("rig2+", Some(10.36), Some(11.75), None, SPOT_NIGHT),
             ("rig2-", Some(10.44), Some(11.74), None, SPOT_NIGHT),
         ],
-        ("glycerin", "sph") => vec![("visc+", Some(13.46), Some(14.57), None, SPOT), ("visc-", Some(10.79), Some(11.35), None, SPOT)],
+        ("glycerin", "sph") => vec![
+            ("visc+", Some(13.46), Some(14.57), None, SPOT),
+            ("visc-", Some(10.79), Some(11.35), None, SPOT),
+            ("rig_fitted", Some(11.76), Some(12.48), None, SPOT_GLYCERIN),
+            ("fill+", Some(12.16), Some(12.88), None, SPOT_GLYCERIN),
+            ("fill-", Some(12.33), Some(13.10), None, SPOT_GLYCERIN),
+            ("rig0+", Some(12.08), Some(12.82), None, SPOT_GLYCERIN),
+            ("rig0-", Some(12.41), Some(13.16), None, SPOT_GLYCERIN),
+            ("rig1+", Some(12.17), Some(12.89), None, SPOT_GLYCERIN),
+            ("rig1-", Some(12.32), Some(13.09), None, SPOT_GLYCERIN),
+            ("rig2+", Some(12.20), Some(12.96), None, SPOT_GLYCERIN),
+            ("rig2-", Some(12.29), Some(13.02), None, SPOT_GLYCERIN),
+        ],
         _ => vec![],
     }
 }

@@ -196,13 +196,34 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let oil_rig = oc["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
     assert!((oil_rig - rig_from_doc("oil")).abs() < 1e-12, "{oil_rig} vs validation.md's oil rig runs");
     assert_eq!(ro["input_source"], "own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -");
-    // The spot-checks without a stored run are listed as jobs, with the cheap models'
-    // overrides, and not run.
+    // Glycerin's own spot-checks: its fill is a smooth input (the pair brackets the
+    // nominal: a central difference), the fitted rig |d| / sqrt 3, the rig's groups
+    // recombined with the correlations, the viscosity +-35 % a central difference.
+    let rg = row(&v, "glycerin", "sph", "max_0_30");
+    let gly_nominal = doc_figure("validation.md", "`glycerin_sph_nominal`", 3, 0);
+    assert!((rg["s"].as_f64().unwrap() - gly_nominal).abs() < 1e-12, "{} vs validation.md {gly_nominal}", rg["s"]);
+    let gc = &rg["input_components"];
+    let (gp, gm) = (doc_figure("validation.md", "`glycerin_sph_fill+`", 3, 0), doc_figure("validation.md", "`glycerin_sph_fill-`", 3, 0));
+    assert!(gp < gly_nominal && gly_nominal < gm, "more glycerin, less roll: {gp} {gly_nominal} {gm}");
+    let gfill = gc["fill +-1 mm"].as_f64().unwrap();
+    assert!((gfill - (gm - gp) / 2.0).abs() < 1e-12, "{gc}");
+    let gf = doc_figure("validation.md", "`glycerin_sph_rig_fitted`", 3, 0);
+    let grig = gc["rig: document vs fitted (|d|/sqrt 3)"].as_f64().unwrap();
+    assert!((grig - (gf - gly_nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{gc}");
+    let (gvp, gvm) = (doc_figure("validation.md", "`glycerin_sph_visc+`", 3, 0), doc_figure("validation.md", "`glycerin_sph_visc-`", 3, 0));
+    let gvisc = gc["viscosity"].as_f64().unwrap();
+    assert!((gvisc - (gvp - gvm) / 2.0).abs() < 1e-12, "{gc}");
+    let grig_corr = gc["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
+    assert!((grig_corr - rig_from_doc("glycerin")).abs() < 1e-12, "{grig_corr} vs validation.md's glycerin rig runs");
+    assert_eq!(rg["input_source"], "own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -");
+    assert!((rg["comparison"]["u_input"].as_f64().unwrap() - (grig * grig + gfill * gfill + gvisc * gvisc + grig_corr * grig_corr).sqrt()).abs() < 1e-12);
+    // The spot-checks are listed with the cheap models' overrides and taken from their
+    // stored runs; a level without one (48 across) is a job, not run.
     let plan = json(&a.join("plan.json"));
     let smp = |id: &str| plan["samples"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap_or_else(|| panic!("no sample {id}")).clone();
     let fitted_smp = smp("water_sph_rig_fitted");
     assert!(fitted_smp["stored"]["source"].as_str().unwrap().contains("identify.md"));
-    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", true), ("glycerin_sph_fill-", "fluid.tank.fill=0.091", false)] {
+    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", true), ("glycerin_sph_fill-", "fluid.tank.fill=0.091", true), ("water_sph_res48", "\"particles_across_depth\":48", false)] {
         let s = smp(id);
         assert!(s["overrides"].as_array().unwrap().iter().any(|o| o.as_str().unwrap().contains(set)), "{id}: {}", s["overrides"]);
         assert_eq!(s["run"], false, "{id}");
