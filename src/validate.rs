@@ -62,6 +62,7 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
     const B: &str = STORED_SOURCE;
     const NOFRICTION16: &str = "docs/results/validation.md (the 2D SPH water without the friction at 16 across, 2026-12-17)";
     const NOFRICTION_EVENING: &str = "docs/results/validation.md (the 2D SPH without the friction, finer levels run 2026-12-17 evening)";
+    const NOFRICTION24: &str = "docs/results/validation.md (the 2D SPH oil and glycerin without the friction at 24 across, 2026-12-18)";
     const WATER36: &str = "docs/results/validation.md (the 2D SPH water at 36 across, 2026-12-17 night)";
     const WATER12: &str = "docs/results/benchmark.md (0-30 s) and sph_3d.md (0-20 s and RMS: the re-run beside the 3D water, 2026-12-17)";
     const OIL: &str = "docs/results/sph_3d.md (the 2D oil beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
@@ -80,8 +81,16 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
             (16, Some(10.54), Some(12.75), Some(2.72), NOFRICTION16),
             (12, Some(10.64), Some(12.88), Some(2.83), WATER12),
         ],
-        ("oil", "sph_nofriction") => vec![(16, Some(10.27), Some(12.23), None, NOFRICTION_EVENING), (12, Some(10.22), Some(12.32), None, OIL)],
-        ("glycerin", "sph_nofriction") => vec![(16, Some(7.96), Some(8.64), None, NOFRICTION_EVENING), (12, Some(8.00), Some(8.70), None, GLY)],
+        ("oil", "sph_nofriction") => vec![
+            (24, Some(10.05), Some(12.12), None, NOFRICTION24),
+            (16, Some(10.27), Some(12.23), None, NOFRICTION_EVENING),
+            (12, Some(10.22), Some(12.32), None, OIL),
+        ],
+        ("glycerin", "sph_nofriction") => vec![
+            (24, Some(7.92), Some(8.60), None, NOFRICTION24),
+            (16, Some(7.96), Some(8.64), None, NOFRICTION_EVENING),
+            (12, Some(8.00), Some(8.70), None, GLY),
+        ],
         // docs/results/sph_3d.md: the coupled 3D runs at the `3d` preset (2026-12-17).
         ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56), STORED_SOURCE_3D)],
         ("glycerin", "sph3d") => vec![(8, Some(12.67), Some(13.78), None, STORED_SOURCE_3D)],

@@ -269,6 +269,32 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert!((nf["levels"][0]["value"].as_f64().unwrap() - n24).abs() < 1e-12 && (nf["levels"][1]["value"].as_f64().unwrap() - n16).abs() < 1e-12, "{nf}");
     let coarsest = nf["levels"][2]["value"].as_f64().unwrap();
     assert!((nf["expanded"].as_f64().unwrap() - 3.0 * (coarsest - n24).abs().max((n16 - n24).abs())).abs() < 1e-9, "{nf}");
+    // Oil and glycerin without the friction at 24 across (validation.md): three levels at
+    // the spacing ratios 1.5 and 4/3. The observed order by the fixed-point iteration for
+    // unequal ratios (Celik et al. 2008, written out here), the order used clamped to
+    // [0.5, 1] when it is not within 10 % of the formal 1 (then Fs = 3), and the GCI of
+    // the 12-across nominal, 3 |phi_12 - phi_extrapolated|.
+    for (liquid, p_lo, p_hi) in [("glycerin", 1.5, 3.0), ("oil", 0.2, 0.6)] {
+        let f: Vec<f64> = [24, 16, 12].iter().map(|n| doc_figure("validation.md", &format!("`{liquid}_sph_nofriction_{}`", if *n == 12 { "nominal".to_string() } else { format!("res{n}") }), 3, 0)).collect();
+        let nf = &row(&v, liquid, "sph_nofriction", "max_0_30")["numerical"];
+        assert_eq!(nf["convergence"], "monotone", "{liquid}: {nf}");
+        for k in 0..3 {
+            assert!((nf["levels"][k]["value"].as_f64().unwrap() - f[k]).abs() < 1e-12, "{liquid} level {k}: {nf}");
+        }
+        let (r21, r32): (f64, f64) = (1.5, 16.0 / 12.0);
+        let (e21, e32) = (f[1] - f[0], f[2] - f[1]);
+        let sgn = (e32 / e21).signum();
+        let mut p: f64 = 1.0;
+        for _ in 0..200 {
+            p = ((e32 / e21).abs().ln() + ((r21.powf(p) - sgn) / (r32.powf(p) - sgn)).ln()).abs() / r21.ln();
+        }
+        assert!(p > p_lo && p < p_hi, "{liquid}: order {p}");
+        assert!((nf["observed_order"].as_f64().unwrap() - p).abs() < 1e-6, "{liquid}: {p} vs {nf}");
+        let used = p.clamp(0.5, 1.0);
+        let ext = f[0] + (f[0] - f[1]) / (r21.powf(used) - 1.0);
+        assert!((nf["extrapolated"].as_f64().unwrap() - ext).abs() < 1e-9, "{liquid}: {ext} vs {nf}");
+        assert!((nf["expanded"].as_f64().unwrap() - 3.0 * (f[2] - ext).abs()).abs() < 1e-9, "{liquid}: {nf}");
+    }
     assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
     assert!(o.iter().filter(|x| x["id"].as_str().unwrap().starts_with("water_sph")).all(|x| x["status"] == "stored" || x["status"] == "not_run"));
