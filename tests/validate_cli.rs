@@ -133,6 +133,11 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let out = slosh(&["validate", "spheric9", "--models", "sph,sph_nofriction,sph3d", "--liquids", "water,oil,glycerin", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&a.join("validation.json"));
+    // A stored SPH run's max |phi| over 0-30 s as validation.md's tables record it, a
+    // spot-check's + and - pair, and the root sum of squares of input components.
+    let spot = |id: &str| doc_figure("validation.md", &format!("`{id}`"), 3, 0);
+    let spot_pair = |id: &str| (spot(&format!("{id}+")), spot(&format!("{id}-")));
+    let rss = |c: &[f64]| c.iter().map(|x| x * x).sum::<f64>().sqrt();
     // The stored figures as the documents record them: the benchmark's water at 12
     // across, and the same case with the rig fitted to the empty record (identify.md).
     let nominal = doc_figure("benchmark.md", "water", 2, 0);
@@ -144,7 +149,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert!((rig - (fitted - nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{rig} from {fitted} and {nominal}");
     // The fill +-1 mm, as docs/results/validation.md records the two runs: both raise
     // the roll, so the component is the larger change, and the row says why.
-    let (fp, fm) = (doc_figure("validation.md", "`water_sph_fill+`", 3, 0), doc_figure("validation.md", "`water_sph_fill-`", 3, 0));
+    let (fp, fm) = spot_pair("water_sph_fill");
     assert!((fp - nominal) * (fm - nominal) > 0.0, "the stored fill pair is monotone now: {fp} {fm} around {nominal}");
     let fill = c["fill +-1 mm"].as_f64().unwrap();
     assert!((fill - (fp - nominal).abs().max((fm - nominal).abs())).abs() < 1e-12, "{fill} from {fp}, {fm}");
@@ -152,7 +157,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let src = r["input_source"].as_str().unwrap();
     // Water's viscosity +-16 %, as validation.md records the pair: a central difference
     // (the pair brackets the nominal).
-    let (vp, vm) = (doc_figure("validation.md", "`water_sph_visc+`", 3, 0), doc_figure("validation.md", "`water_sph_visc-`", 3, 0));
+    let (vp, vm) = spot_pair("water_sph_visc");
     assert!((vp - nominal) * (vm - nominal) < 0.0, "the stored viscosity pair brackets the nominal: {vp} {vm} around {nominal}");
     let visc = c["viscosity"].as_f64().unwrap();
     assert!((visc - (vp - vm).abs() / 2.0).abs() < 1e-12, "{visc} from {vp}, {vm}");
@@ -162,7 +167,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     // correlations `slosh identify` fitted (tests/data/validate_rig.json).
     let corr: Vec<Vec<f64>> = serde_json::from_value(json(&root().join("tests/data/validate_rig.json"))["rig"]["correlation"].clone()).unwrap();
     let rig_from_doc = |liquid: &str| {
-        let e: Vec<f64> = (0..3).map(|k| (doc_figure("validation.md", &format!("`{liquid}_sph_rig{k}+`"), 3, 0) - doc_figure("validation.md", &format!("`{liquid}_sph_rig{k}-`"), 3, 0)) / 2.0).collect();
+        let e: Vec<f64> = (0..3).map(|k| spot_pair(&format!("{liquid}_sph_rig{k}"))).map(|(p, m)| (p - m) / 2.0).collect();
         assert!(e[0] < 0.0 && e[1] < 0.0, "{liquid}: more rig friction, less roll: {e:?}");
         let mut var = 0.0;
         for i in 0..3 {
@@ -175,21 +180,21 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let rig_corr = c["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
     assert!((rig_corr - rig_from_doc("water")).abs() < 1e-12, "{rig_corr} vs validation.md's water rig runs");
     // Every input of the water's 2D SPH row is its own: u_input is the spot-checks' alone.
-    assert!((r["comparison"]["u_input"].as_f64().unwrap() - (rig * rig + fill * fill + visc * visc + rig_corr * rig_corr).sqrt()).abs() < 1e-12);
+    assert!((r["comparison"]["u_input"].as_f64().unwrap() - rss(&[rig, fill, visc, rig_corr])).abs() < 1e-12);
     // Oil's own spot-checks, as validation.md records them: the fill pair lowers the
     // roll both ways (the larger one-sided change), the fitted rig by |d| / sqrt 3.
     let ro = row(&v, "oil", "sph", "max_0_30");
-    let oil_nominal = doc_figure("validation.md", "`oil_sph_nominal`", 3, 0);
+    let oil_nominal = spot("oil_sph_nominal");
     assert!((ro["s"].as_f64().unwrap() - oil_nominal).abs() < 1e-12, "{} vs validation.md {oil_nominal}", ro["s"]);
     assert!((oil_nominal - doc_figure("benchmark.md", "oil", 2, 0)).abs() < 1e-12, "validation.md's oil nominal is benchmark.md's");
-    let (op, om) = (doc_figure("validation.md", "`oil_sph_fill+`", 3, 0), doc_figure("validation.md", "`oil_sph_fill-`", 3, 0));
+    let (op, om) = spot_pair("oil_sph_fill");
     assert!(op < oil_nominal && om < oil_nominal, "oil's stored fill pair both lower the roll: {op} {om} around {oil_nominal}");
     let oc = &ro["input_components"];
     assert!((oc["fill +-1 mm"].as_f64().unwrap() - (oil_nominal - op.min(om))).abs() < 1e-12, "{oc}");
-    let of = doc_figure("validation.md", "`oil_sph_rig_fitted`", 3, 0);
+    let of = spot("oil_sph_rig_fitted");
     assert!((oc["rig: document vs fitted (|d|/sqrt 3)"].as_f64().unwrap() - (of - oil_nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{oc}");
     // Oil's viscosity +-20 %: both lower the 0-30 s maximum too, the larger change taken.
-    let (ovp, ovm) = (doc_figure("validation.md", "`oil_sph_visc+`", 3, 0), doc_figure("validation.md", "`oil_sph_visc-`", 3, 0));
+    let (ovp, ovm) = spot_pair("oil_sph_visc");
     assert!(ovp < oil_nominal && ovm < oil_nominal, "{ovp} {ovm} around {oil_nominal}");
     assert!((oc["viscosity"].as_f64().unwrap() - (oil_nominal - ovp.min(ovm))).abs() < 1e-12, "{oc}");
     assert!(ro["note"].as_str().unwrap().contains("viscosity: not monotone"), "{}", ro["note"]);
@@ -200,23 +205,23 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     // nominal: a central difference), the fitted rig |d| / sqrt 3, the rig's groups
     // recombined with the correlations, the viscosity +-35 % a central difference.
     let rg = row(&v, "glycerin", "sph", "max_0_30");
-    let gly_nominal = doc_figure("validation.md", "`glycerin_sph_nominal`", 3, 0);
+    let gly_nominal = spot("glycerin_sph_nominal");
     assert!((rg["s"].as_f64().unwrap() - gly_nominal).abs() < 1e-12, "{} vs validation.md {gly_nominal}", rg["s"]);
     let gc = &rg["input_components"];
-    let (gp, gm) = (doc_figure("validation.md", "`glycerin_sph_fill+`", 3, 0), doc_figure("validation.md", "`glycerin_sph_fill-`", 3, 0));
+    let (gp, gm) = spot_pair("glycerin_sph_fill");
     assert!(gp < gly_nominal && gly_nominal < gm, "more glycerin, less roll: {gp} {gly_nominal} {gm}");
     let gfill = gc["fill +-1 mm"].as_f64().unwrap();
     assert!((gfill - (gm - gp) / 2.0).abs() < 1e-12, "{gc}");
-    let gf = doc_figure("validation.md", "`glycerin_sph_rig_fitted`", 3, 0);
+    let gf = spot("glycerin_sph_rig_fitted");
     let grig = gc["rig: document vs fitted (|d|/sqrt 3)"].as_f64().unwrap();
     assert!((grig - (gf - gly_nominal).abs() / 3f64.sqrt()).abs() < 1e-12, "{gc}");
-    let (gvp, gvm) = (doc_figure("validation.md", "`glycerin_sph_visc+`", 3, 0), doc_figure("validation.md", "`glycerin_sph_visc-`", 3, 0));
+    let (gvp, gvm) = spot_pair("glycerin_sph_visc");
     let gvisc = gc["viscosity"].as_f64().unwrap();
     assert!((gvisc - (gvp - gvm) / 2.0).abs() < 1e-12, "{gc}");
     let grig_corr = gc["rig (K_df, B_phi, I0+S_G, correlated)"].as_f64().unwrap();
     assert!((grig_corr - rig_from_doc("glycerin")).abs() < 1e-12, "{grig_corr} vs validation.md's glycerin rig runs");
     assert_eq!(rg["input_source"], "own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -");
-    assert!((rg["comparison"]["u_input"].as_f64().unwrap() - (grig * grig + gfill * gfill + gvisc * gvisc + grig_corr * grig_corr).sqrt()).abs() < 1e-12);
+    assert!((rg["comparison"]["u_input"].as_f64().unwrap() - rss(&[grig, gfill, gvisc, grig_corr])).abs() < 1e-12);
     // The spot-checks are listed with the cheap models' overrides and taken from their
     // stored runs; a level without one (48 across) is a job, not run.
     let plan = json(&a.join("plan.json"));
@@ -265,7 +270,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     // largest difference from the finest.
     let nf = &row(&v, "water", "sph_nofriction", "max_0_30")["numerical"];
     assert_eq!(nf["convergence"], "divergent", "{nf}");
-    let (n24, n16) = (doc_figure("validation.md", "`water_sph_nofriction_res24`", 3, 0), doc_figure("validation.md", "`water_sph_nofriction_res16`", 3, 0));
+    let (n24, n16) = (spot("water_sph_nofriction_res24"), spot("water_sph_nofriction_res16"));
     assert!((nf["levels"][0]["value"].as_f64().unwrap() - n24).abs() < 1e-12 && (nf["levels"][1]["value"].as_f64().unwrap() - n16).abs() < 1e-12, "{nf}");
     let coarsest = nf["levels"][2]["value"].as_f64().unwrap();
     assert!((nf["expanded"].as_f64().unwrap() - 3.0 * (coarsest - n24).abs().max((n16 - n24).abs())).abs() < 1e-9, "{nf}");
@@ -275,7 +280,7 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     // [0.5, 1] when it is not within 10 % of the formal 1 (then Fs = 3), and the GCI of
     // the 12-across nominal, 3 |phi_12 - phi_extrapolated|.
     for (liquid, p_lo, p_hi) in [("glycerin", 1.5, 3.0), ("oil", 0.2, 0.6)] {
-        let f: Vec<f64> = [24, 16, 12].iter().map(|n| doc_figure("validation.md", &format!("`{liquid}_sph_nofriction_{}`", if *n == 12 { "nominal".to_string() } else { format!("res{n}") }), 3, 0)).collect();
+        let f: Vec<f64> = ["res24", "res16", "nominal"].iter().map(|l| spot(&format!("{liquid}_sph_nofriction_{l}"))).collect();
         let nf = &row(&v, liquid, "sph_nofriction", "max_0_30")["numerical"];
         assert_eq!(nf["convergence"], "monotone", "{liquid}: {nf}");
         for k in 0..3 {
