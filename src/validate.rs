@@ -888,15 +888,13 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                         get(&id(&role), q).map(|v| (k, Level { h: *h, value: v }))
                     })
                     .collect();
-                // The three finest levels that exist (or two) when the nominal is among
-                // them, else the two finest and the nominal: the fine end sets the order
-                // and the extrapolated value, and the GCI is that of the nominal's value.
-                let (pick, nom_pos): (Vec<(usize, Level)>, _) = match lv.iter().position(|(k, _)| *k == nominal) {
-                    Some(np) if np > 2 => (vec![lv[0], lv[1], lv[np]], Some(2)),
-                    np => (lv.iter().take(3).copied().collect(), np),
-                };
-                let numerical = match nom_pos {
-                    Some(np) if pick.len() >= 2 => vv::numerical_uncertainty(&pick.iter().map(|p| p.1).collect::<Vec<_>>(), np, p_formal).ok(),
+                // The three finest levels that exist (or two) set the convergence, the
+                // order and the extrapolated value; the uncertainty is that of the
+                // nominal's value, among them or coarser than them (docs/validation.md).
+                let fine: Vec<Level> = lv.iter().take(3).map(|p| p.1).collect();
+                let numerical = match lv.iter().position(|(k, _)| *k == nominal) {
+                    Some(np) if np < fine.len() && fine.len() >= 2 => vv::numerical_uncertainty(&fine, np, p_formal).ok(),
+                    Some(np) if fine.len() >= 2 => vv::numerical_uncertainty_of_coarser(&fine, lv[np].1, p_formal).ok(),
                     _ => None,
                 };
                 let mut note = String::new();

@@ -7,7 +7,7 @@
 //! Engineering* (1998) and J. Fluids Eng. 116 (1994) for the GCI; Celik, Ghia, Roache,
 //! Freitas, Coleman, Raad, "Procedure for estimation and reporting of uncertainty due to
 //! discretization in CFD applications", J. Fluids Eng. 130 (2008) 078001, for the
-//! observed order with non-constant refinement ratios (its fixed-point iteration);
+//! observed order with non-constant refinement ratios;
 //! Oberkampf & Roy, *Verification and Validation in Scientific Computing* (2010),
 //! section 8.6, for the factor-of-safety rule; Stern, Wilson, Coleman, Paterson,
 //! J. Fluids Eng. 123 (2001) for the oscillatory case; ASME V&V 20-2009 for
@@ -42,16 +42,51 @@ pub enum Convergence {
     TwoLevels,
 }
 
-/// Observed order by the fixed-point iteration of Celik et al. (2008), eqs. (3)-(5):
-/// `p = |ln|e32/e21| + q(p)| / ln r21`, `q(p) = ln((r21^p - s)/(r32^p - s))`,
-/// `s = sign(e32/e21)`. `f1` is the finest solution. None when it does not converge
-/// or the differences vanish.
+/// Observed order of three levels, `f1` the finest (Celik et al. 2008, eqs. (3)-(5),
+/// with `s = sign(e32/e21)`). When the differences keep their sign (`s = 1`, the only
+/// case with a power-law meaning) the order solves
+/// `e32/e21 = r21^p (r32^p - 1)/(r21^p - 1)`, whose right side grows with `p` from
+/// `ln r32 / ln r21` (at `p -> 0`) without bound: it is found by bisection, which always
+/// converges. Celik's fixed-point iteration `p = |ln|e32/e21| + q(p)| / ln r21`,
+/// `q(p) = ln((r21^p - s)/(r32^p - s))`, has the same root but diverges when `r32` is
+/// much larger than `r21` (its slope tends to `1 - ln r32 / ln r21`, beyond -1 for
+/// ratios 4/3 and 3, i.e. 48, 36 and 12 across); it is kept for `s = -1`. None when the
+/// differences vanish, have no positive order or the iteration does not converge.
 pub fn observed_order(f1: f64, f2: f64, f3: f64, r21: f64, r32: f64) -> Option<f64> {
     let (e21, e32) = (f2 - f1, f3 - f2);
     if e21 == 0.0 || e32 == 0.0 || !(r21 > 1.0 && r32 > 1.0) {
         return None;
     }
     let s = (e32 / e21).signum();
+    if s > 0.0 {
+        let (l21, l32) = (r21.ln(), r32.ln());
+        let target = (e32 / e21).ln();
+        // ln of the right side, written with expm1 so it stays exact near p = 0.
+        let ln_rhs = |p: f64| (p * l32).exp_m1().ln() - (-(-p * l21).exp_m1()).ln();
+        if !(target > (l32 / l21).ln()) {
+            return None;
+        }
+        let mut hi = 1.0;
+        while ln_rhs(hi) < target {
+            hi *= 2.0;
+            if hi * l32 > 600.0 {
+                return None;
+            }
+        }
+        let mut lo = 0.0;
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if ln_rhs(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo < 1e-14 * hi {
+                break;
+            }
+        }
+        return Some(0.5 * (lo + hi));
+    }
     let mut p = ((e32 / e21).abs().ln() / r21.ln()).abs();
     for _ in 0..500 {
         let q = ((r21.powf(p) - s) / (r32.powf(p) - s)).ln();
@@ -219,6 +254,39 @@ pub fn numerical_uncertainty(levels: &[Level], nominal: usize, p_formal: f64) ->
     ))
 }
 
+/// The numerical uncertainty of a `nominal` level coarser than every level of the
+/// convergence study `fine` (two or three levels, finest first): the fine end sets the
+/// convergence, the observed order, the factor of safety and the extrapolated value
+/// (as [`numerical_uncertainty`] finds them for its coarsest level), and the nominal's
+/// value is measured against them. Monotone or two levels: `Fs |f_nominal - f_ext|`,
+/// Roache's GCI of a coarse grid with the fine study's extrapolation. Oscillatory: half
+/// the range of the fine levels and the nominal; divergent: 3 times that range; levels
+/// that agree: 1.25 times the nominal's distance from them. The levels reported are the
+/// fine ones and then the nominal.
+pub fn numerical_uncertainty_of_coarser(fine: &[Level], nominal: Level, p_formal: f64) -> Result<NumericalUncertainty, String> {
+    let last = fine.last().ok_or("a convergence study needs two or three levels, got 0")?;
+    if !(nominal.h > last.h && nominal.value.is_finite()) {
+        return Err(format!("the nominal level (h = {}) must be coarser than the study's coarsest (h = {})", nominal.h, last.h));
+    }
+    let mut u = numerical_uncertainty(fine, fine.len() - 1, p_formal)?;
+    let lo = fine.iter().map(|l| l.value).fold(nominal.value, f64::min);
+    let hi = fine.iter().map(|l| l.value).fold(nominal.value, f64::max);
+    let ratio = nominal.h / last.h;
+    let (expanded, method) = match (u.convergence, u.safety_factor, u.extrapolated) {
+        (Convergence::Monotone | Convergence::TwoLevels, Some(fs), Some(fext)) => {
+            (fs * (nominal.value - fext).abs(), format!("{}; the nominal, {ratio:.3} times coarser than the study, against its extrapolation", u.method))
+        }
+        (Convergence::Oscillatory, ..) => (0.5 * (hi - lo), "oscillatory convergence at the fine end: no GCI; half the range of those levels and the nominal".into()),
+        (Convergence::Divergent, ..) => (3.0 * (hi - lo), "the differences grow with refinement at the fine end: no GCI; bound 3 x the range of those levels and the nominal".into()),
+        _ => (1.25 * (nominal.value - fine[0].value).abs(), "the fine levels agree; 1.25 x the nominal's distance from them".into()),
+    };
+    u.levels.push(nominal);
+    u.expanded = expanded;
+    u.standard = expanded / GCI_COVERAGE_FACTOR;
+    u.method = method;
+    Ok(u)
+}
+
 /// The V&V 20 comparison of one quantity.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Comparison {
@@ -306,6 +374,38 @@ mod tests {
             assert_eq!(u1.safety_factor, Some(3.0));
             assert_eq!(u1.order_used, Some(1.0));
         }
+    }
+
+    /// Ratios 4/3 and 3 (48, 36 and 12 across), where Celik's fixed-point iteration
+    /// diverges: f(h) = 1 + 0.3 h^p for p = 0.5, 1, 2 at h = 3, 4 and 12 has order p.
+    #[test]
+    fn observed_order_with_very_unequal_ratios() {
+        for p in [0.5, 1.0, 2.0] {
+            let f = |h: f64| 1.0 + 0.3 * h.powf(p);
+            let got = observed_order(f(3.0), f(4.0), f(12.0), 4.0 / 3.0, 3.0).unwrap();
+            assert!((got - p).abs() < 1e-9, "{got} vs {p}");
+        }
+        // Differences that shrink too little for any positive order: none.
+        assert!(observed_order(10.0, 10.1, 10.2, 4.0 / 3.0, 3.0).is_none());
+    }
+
+    /// A nominal coarser than the study: f(h) = 1 + 0.3 h at h = 1, 1.5, 2 and the
+    /// nominal at h = 4: order 1 (the formal), limit 1, the nominal's error 1.2.
+    #[test]
+    fn a_coarser_nominal_takes_the_fine_study_extrapolation() {
+        let lv = |h: f64| Level { h, value: 1.0 + 0.3 * h };
+        let u = numerical_uncertainty_of_coarser(&[lv(1.0), lv(1.5), lv(2.0)], lv(4.0), 1.0).unwrap();
+        assert_eq!(u.convergence, Convergence::Monotone);
+        assert!((u.observed_order.unwrap() - 1.0).abs() < 1e-9 && u.safety_factor == Some(1.25), "{u:?}");
+        assert!((u.extrapolated.unwrap() - 1.0).abs() < 1e-9);
+        assert!((u.expanded - 1.25 * 1.2).abs() < 1e-9, "{u:?}");
+        assert_eq!(u.levels.len(), 4);
+        // Oscillatory at the fine end: half the range of all four values.
+        let w = |h: f64, value: f64| Level { h, value };
+        let o = numerical_uncertainty_of_coarser(&[w(1.0, 2.0), w(1.5, 2.1), w(2.0, 2.05)], w(4.0, 1.7), 1.0).unwrap();
+        assert_eq!(o.convergence, Convergence::Oscillatory);
+        assert!((o.expanded - 0.5 * 0.4).abs() < 1e-12);
+        assert!(numerical_uncertainty_of_coarser(&[lv(1.0), lv(2.0)], lv(1.5), 1.0).is_err());
     }
 
     #[test]
