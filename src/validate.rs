@@ -64,11 +64,13 @@ fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, 
     const NOFRICTION_EVENING: &str = "docs/results/validation.md (the 2D SPH without the friction, finer levels run 2026-12-17 evening)";
     const NOFRICTION24: &str = "docs/results/validation.md (the 2D SPH oil and glycerin without the friction at 24 across, 2026-12-18)";
     const WATER36: &str = "docs/results/validation.md (the 2D SPH water at 36 across, 2026-12-17 night)";
+    const WATER48: &str = "docs/results/validation.md (the 2D SPH water at 48 across: 0-20 s from its checkpoint at 20 s, 2026-12-18)";
     const WATER12: &str = "docs/results/benchmark.md (0-30 s) and sph_3d.md (0-20 s and RMS: the re-run beside the 3D water, 2026-12-17)";
     const OIL: &str = "docs/results/sph_3d.md (the 2D oil beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
     const GLY: &str = "docs/results/sph_3d.md (the 2D glycerin beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
     match (liquid, model) {
         ("water", "sph") => vec![
+            (48, Some(10.57), None, None, WATER48),
             (36, Some(10.47), Some(12.57), Some(2.64), WATER36),
             (24, Some(10.27), Some(12.47), Some(2.49), B),
             (16, None, Some(12.23), Some(2.41), B),

@@ -223,12 +223,13 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert_eq!(rg["input_source"], "own spot-checks: fill, viscosity, rig, rig fitted; sw samples: -");
     assert!((rg["comparison"]["u_input"].as_f64().unwrap() - rss(&[grig, gfill, gvisc, grig_corr])).abs() < 1e-12);
     // The spot-checks are listed with the cheap models' overrides and taken from their
-    // stored runs; a level without one (48 across) is a job, not run.
+    // stored runs (48 across for water with the friction by its 0-20 s only); a level
+    // without one (48 across without the friction) is a job, not run.
     let plan = json(&a.join("plan.json"));
     let smp = |id: &str| plan["samples"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap_or_else(|| panic!("no sample {id}")).clone();
     let fitted_smp = smp("water_sph_rig_fitted");
     assert!(fitted_smp["stored"]["source"].as_str().unwrap().contains("identify.md"));
-    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", true), ("glycerin_sph_fill-", "fluid.tank.fill=0.091", true), ("water_sph_res48", "\"particles_across_depth\":48", false)] {
+    for (id, set, stored) in [("water_sph_fill+", "fluid.tank.fill=0.093", true), ("water_sph_visc-", "\"dynamic_viscosity\":0.00075", true), ("glycerin_sph_fill-", "fluid.tank.fill=0.091", true), ("water_sph_res48", "\"particles_across_depth\":48", true), ("water_sph_nofriction_res48", "\"particles_across_depth\":48", false)] {
         let s = smp(id);
         assert!(s["overrides"].as_array().unwrap().iter().any(|o| o.as_str().unwrap().contains(set)), "{id}: {}", s["overrides"]);
         assert_eq!(s["run"], false, "{id}");
@@ -299,6 +300,38 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
         let ext = f[0] + (f[0] - f[1]) / (r21.powf(used) - 1.0);
         assert!((nf["extrapolated"].as_f64().unwrap() - ext).abs() < 1e-9, "{liquid}: {ext} vs {nf}");
         assert!((nf["expanded"].as_f64().unwrap() - 3.0 * (f[2] - ext).abs()).abs() < 1e-9, "{liquid}: {nf}");
+    }
+    // Where the nominal is coarser than the three finest levels (the water with the
+    // friction: 48, 36, 24 across over 0-20 s, the 48-across run's 0-20 s from its
+    // checkpoint; 36, 24, 16 over 0-30 s), those three set the order, which must solve
+    // e32/e21 = r21^p (r32^p - 1)/(r21^p - 1) (Celik et al. 2008 with s = 1), and the
+    // extrapolation, and the 12-across nominal is measured against it:
+    // Fs |f_12 - f_ext|, Fs = 1.25 with the observed order within 10 % of the formal 1,
+    // else 3 with the order clamped to [0.5, 1]. Glycerin without the friction over
+    // 0-20 s (24, 16, 12 across: equal differences at the ratios 1.5 and 4/3) has order 1.
+    let max20 = |first: &str| doc_figure("validation.md", first, 2, 0);
+    let nominal20 = max20("12 across (the nominal, benchmark.md)");
+    let gly20: Vec<f64> = ["res24", "res16", "nominal"].iter().map(|l| doc_figure("validation.md", &format!("`glycerin_sph_nofriction_{l}`"), 2, 0)).collect();
+    let cases = [
+        ("water", "sph", "max_0_20", vec![max20("`water_sph_res48`"), max20("`water_sph_res36`"), max20("24 across (benchmark.md)")], [48.0, 36.0, 24.0], Some(nominal20)),
+        ("water", "sph", "max_0_30", vec![spot("water_sph_res36"), doc_figure("validation.md", "24 across (benchmark.md)", 3, 0), doc_figure("validation.md", "16 across (benchmark.md)", 3, 0)], [36.0, 24.0, 16.0], Some(nominal)),
+        ("glycerin", "sph_nofriction", "max_0_20", gly20, [24.0, 16.0, 12.0], None),
+    ];
+    for (liquid, model, q, f, across, coarser) in cases {
+        let nu = &row(&v, liquid, model, q)["numerical"];
+        assert_eq!(nu["convergence"], "monotone", "{liquid} {model} {q}: {nu}");
+        for k in 0..3 {
+            assert!((nu["levels"][k]["value"].as_f64().unwrap() - f[k]).abs() < 1e-12, "{liquid} {model} {q} level {k}: {nu}");
+        }
+        let (r21, r32): (f64, f64) = (across[0] / across[1], across[1] / across[2]);
+        let p = nu["observed_order"].as_f64().unwrap();
+        let rhs = r21.powf(p) * (r32.powf(p) - 1.0) / (r21.powf(p) - 1.0);
+        assert!((rhs - (f[2] - f[1]) / (f[1] - f[0])).abs() < 1e-9, "{liquid} {model} {q}: order {p} does not solve the order equation");
+        let (used, fs) = if (p - 1.0).abs() <= 0.1 { (p, 1.25) } else { (p.clamp(0.5, 1.0), 3.0) };
+        let ext = f[0] + (f[0] - f[1]) / (r21.powf(used) - 1.0);
+        assert!((nu["extrapolated"].as_f64().unwrap() - ext).abs() < 1e-9, "{liquid} {model} {q}: {ext} vs {nu}");
+        let nominal_value = coarser.unwrap_or(f[2]);
+        assert!((nu["expanded"].as_f64().unwrap() - fs * (nominal_value - ext).abs()).abs() < 1e-9, "{liquid} {model} {q}: {nu}");
     }
     assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
