@@ -224,9 +224,8 @@ pub fn numerical_uncertainty(levels: &[Level], nominal: usize, p_formal: f64) ->
     // For an order p > 0, |e32/e21| = r21^p (r32^p - 1)/(r21^p - 1), which tends to
     // ln r32 / ln r21 as p -> 0: a smaller ratio has no positive order (Celik's
     // absolute value would hide that).
-    let shrink = (e32 / e21).abs() > r32.ln() / r21.ln();
-    let p_obs = observed_order(f1, f2, f3, r21, r32).filter(|p| *p > 0.0 && shrink);
-    let Some(p_obs) = p_obs else {
+    // `observed_order` returns None for exactly that case.
+    let Some(p_obs) = observed_order(f1, f2, f3, r21, r32) else {
         return Ok(done(
             Convergence::Divergent,
             None,
