@@ -36,7 +36,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use slosh_fluid::{Kinematics, PairMode, SphConfig, TankSphD};
+use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, TankSphD};
 
 /// Peak resident memory of this process [MiB], from /proc/self/status.
 fn peak_memory_mib() -> Option<f64> {
@@ -246,6 +246,8 @@ pub struct DrivenRow {
     pub h_over_dx: f64,
     /// How the pairs were evaluated: `gather` or `pairs_once`.
     pub mode: String,
+    /// How the gathers ran ([`Lanes`]): `scalar`, `portable` or `native`.
+    pub lanes: String,
     /// Fluid particles.
     pub fluid_particles: usize,
     /// Wall particles.
@@ -410,7 +412,7 @@ pub fn print_shallow_water(rows: &[SwBenchRow]) {
 /// Times one driven configuration: the sway from rest for `warm_up` seconds (2
 /// threads), then, from that state, `steps` steps (at least 20; by default as many as
 /// one thread takes in `seconds`) on 1 and 2 threads in turn, `repeats` times each.
-fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up: f64, seconds: f64, steps: Option<usize>, repeats: usize, wall_reach: Option<f64>) -> Result<DrivenRow> {
+fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, lanes: Lanes, warm_up: f64, seconds: f64, steps: Option<usize>, repeats: usize, wall_reach: Option<f64>) -> Result<DrivenRow> {
     let (amp, period) = SWAY;
     let omega = 2.0 * std::f64::consts::PI / period;
     let sway = [-amp * omega * omega, omega];
@@ -420,6 +422,7 @@ fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up:
             let build = || -> Result<_> {
                 let mut s = $build.context("bench set-up")?;
                 s.set_pair_mode(mode)?;
+                s.set_lanes(lanes);
                 s.set_body_oscillation(sway)?;
                 Ok(s)
             };
@@ -475,6 +478,7 @@ fn driven_one(label: &str, cfg: &SphConfig, dim: usize, mode: PairMode, warm_up:
                     PairMode::PairsOnce => "pairs_once",
                 }
                 .into(),
+                lanes: lanes_name(lanes).into(),
                 fluid_particles: s.particles().len(),
                 wall_particles: s.wall_positions().len(),
                 wall_reach: if dim == 3 { wall_reach } else { None },
@@ -527,11 +531,22 @@ pub struct DrivenOptions {
     pub wall_reach: Option<f64>,
     /// Only this way of evaluating the pairs (both by default).
     pub pair_mode: Option<PairMode>,
+    /// The ways of running the gathers, one row each (native blocks by default).
+    pub lanes: Vec<Lanes>,
+}
+
+/// The name of a [`Lanes`] in the table and the JSON, as `--lanes` spells it.
+pub fn lanes_name(l: Lanes) -> &'static str {
+    match l {
+        Lanes::Scalar => "scalar",
+        Lanes::Portable => "portable",
+        Lanes::Native => "native",
+    }
 }
 
 impl Default for DrivenOptions {
     fn default() -> Self {
-        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: 0.092 / 8.0, wall_reach: Some(0.3), pair_mode: None }
+        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: 0.092 / 8.0, wall_reach: Some(0.3), pair_mode: None, lanes: vec![Lanes::Native] }
     }
 }
 
@@ -556,37 +571,40 @@ pub fn run_driven(o: &DrivenOptions) -> Result<Vec<DrivenRow>> {
         SWAY.0, SWAY.1, o.warm_up, o.repeats,
         o.wall_reach.map_or("all kept".to_string(), |r| format!("kept up to {r} m"))
     );
-    println!("| case | D | h/dx | dx (mm) | pairs | fluid | walls | steps | rebuilds/step | ms/step 1 thr | ms/step 2 thr | M particle-steps/s 1 thr | 2 thr | efficiency 2 thr | CPU ms/step 1 thr | 2 thr | bytes/particle | same bits | load |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| case | D | h/dx | dx (mm) | pairs | lanes | fluid | walls | steps | rebuilds/step | ms/step 1 thr | ms/step 2 thr | M particle-steps/s 1 thr | 2 thr | efficiency 2 thr | CPU ms/step 1 thr | 2 thr | bytes/particle | same bits | load |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     for (label, cfg, dim) in configs {
         for mode in [PairMode::Gather, PairMode::PairsOnce] {
             if o.pair_mode.is_some_and(|m| m != mode) {
                 continue;
             }
-            let r = driven_one(label, &cfg, dim, mode, o.warm_up, o.seconds, o.steps, o.repeats, o.wall_reach)?;
-            println!(
-                "| {} | {dim} | {} | {:.3} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0}% | {:.3} | {:.3} | {:.0} | {} | {:.1} |",
-                r.label,
-                r.h_over_dx,
-                r.dx * 1e3,
-                r.mode,
-                r.fluid_particles,
-                r.wall_particles,
-                r.steps,
-                r.rebuilds_per_step,
-                r.ms_per_step_1,
-                r.ms_per_step_2,
-                r.mps_1,
-                r.mps_2,
-                100.0 * r.efficiency_2,
-                r.cpu_ms_per_step_1,
-                r.cpu_ms_per_step_2,
-                r.bytes_per_particle,
-                if r.identical { "yes" } else { "NO" },
-                r.load_average.unwrap_or(f64::NAN)
-            );
-            rows.push(r);
+            for &lanes in &o.lanes {
+                let r = driven_one(label, &cfg, dim, mode, lanes, o.warm_up, o.seconds, o.steps, o.repeats, o.wall_reach)?;
+                println!(
+                    "| {} | {dim} | {} | {:.3} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0}% | {:.3} | {:.3} | {:.0} | {} | {:.1} |",
+                    r.label,
+                    r.h_over_dx,
+                    r.dx * 1e3,
+                    r.mode,
+                    r.lanes,
+                    r.fluid_particles,
+                    r.wall_particles,
+                    r.steps,
+                    r.rebuilds_per_step,
+                    r.ms_per_step_1,
+                    r.ms_per_step_2,
+                    r.mps_1,
+                    r.mps_2,
+                    100.0 * r.efficiency_2,
+                    r.cpu_ms_per_step_1,
+                    r.cpu_ms_per_step_2,
+                    r.bytes_per_particle,
+                    if r.identical { "yes" } else { "NO" },
+                    r.load_average.unwrap_or(f64::NAN)
+                );
+                rows.push(r);
+            }
         }
     }
     Ok(rows)

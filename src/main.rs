@@ -216,6 +216,11 @@ enum Command {
         /// (default both).
         #[arg(long)]
         pairs: Option<String>,
+        /// Driven rows: how the gathers run, a row each, comma-separated: `scalar` (one
+        /// neighbour at a time), `portable` (blocks of four lanes, baseline CPU), `native`
+        /// (blocks of four, AVX2 where the CPU has it); the same bits, only the speed differs.
+        #[arg(long, value_delimiter = ',', default_value = "native")]
+        lanes: Vec<String>,
     },
     /// The liquid's moment and the roll's energy budget per time window, for the
     /// case's measured roll (moment inferred through its roll model) and for runs:
@@ -428,7 +433,7 @@ fn real_main() -> Result<bool> {
             println!("outputs in {}", out.display());
             Ok(true)
         }
-        Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time, rows, warm_up, repeats, steps, driven_dx, all_walls, pairs } => {
+        Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time, rows, warm_up, repeats, steps, driven_dx, all_walls, pairs, lanes } => {
             let (released, driven) = match rows.as_str() {
                 "all" => (true, true),
                 "released" => (true, false),
@@ -444,7 +449,16 @@ fn real_main() -> Result<bool> {
                     Some("pairs_once") => Some(slosh_fluid::PairMode::PairsOnce),
                     Some(other) => anyhow::bail!("`--pairs {other}`: expected gather or pairs_once"),
                 };
-                let mut o = bench::DrivenOptions { warm_up, seconds, steps, repeats, dimension, pair_mode, ..Default::default() };
+                let lanes = lanes
+                    .iter()
+                    .map(|l| match l.as_str() {
+                        "scalar" => Ok(slosh_fluid::Lanes::Scalar),
+                        "portable" => Ok(slosh_fluid::Lanes::Portable),
+                        "native" => Ok(slosh_fluid::Lanes::Native),
+                        other => Err(anyhow::anyhow!("`--lanes {other}`: expected scalar, portable or native (comma-separated)")),
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                let mut o = bench::DrivenOptions { warm_up, seconds, steps, repeats, dimension, pair_mode, lanes, ..Default::default() };
                 if all_walls {
                     o.wall_reach = None;
                 }

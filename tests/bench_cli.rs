@@ -1,5 +1,6 @@
-//! `slosh bench --rows driven`, coarse and short: the driven rows' 1- and 2-thread runs
-//! and both pair modes end in the same state to the bit, and the rows carry what the
+//! `slosh bench --rows driven`, coarse and short: the driven rows' 1- and 2-thread runs,
+//! both pair modes and the gathers one neighbour at a time and in blocks of four end in
+//! the same state to the bit, and the rows carry what the
 //! table states (not the timings, which depend on the machine).
 
 use std::process::Command;
@@ -10,7 +11,7 @@ fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
     std::fs::create_dir_all(&dir).unwrap();
     let json = dir.join("bench.json");
     let out = Command::new(env!("CARGO_BIN_EXE_slosh"))
-        .args(["bench", "--rows", "driven", "--warm-up", "0.02", "--steps", "20", "--repeats", "1", "--driven-dx", "0.0092", "0.0115", "--json"])
+        .args(["bench", "--rows", "driven", "--warm-up", "0.02", "--steps", "20", "--repeats", "1", "--driven-dx", "0.0092", "0.0115", "--lanes", "scalar,native", "--json"])
         .arg(&json)
         .output()
         .unwrap();
@@ -19,7 +20,7 @@ fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
     let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(t["released"].as_array().unwrap().len(), 0);
     let rows = t["driven"].as_array().unwrap();
-    assert_eq!(rows.len(), 6, "2D, 3D and 2D without skin, each in both pair modes");
+    assert_eq!(rows.len(), 12, "2D, 3D and 2D without skin, each in both pair modes and both lanes");
     for r in rows {
         assert_eq!(r["identical"], true, "1 and 2 threads must end in the same state: {r}");
         assert_eq!(r["steps"], 20);
@@ -28,18 +29,21 @@ fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
         assert!((0.0..=1.0).contains(&rb), "{r}");
         assert!(r["ms_per_step_1"].as_f64().unwrap() > 0.0 && r["efficiency_2"].as_f64().unwrap() > 0.0, "{r}");
     }
-    for pair in rows.chunks(2) {
-        let (g, p) = (&pair[0], &pair[1]);
-        assert_eq!((g["mode"].as_str(), p["mode"].as_str()), (Some("gather"), Some("pairs_once")));
-        assert_eq!(g["dimension"], p["dimension"]);
-        assert_eq!(g["state_hash"], p["state_hash"], "each pair once must give the gather's bits");
+    for four in rows.chunks(4) {
+        let (g, p) = (&four[0], &four[2]);
+        let modes: Vec<_> = four.iter().map(|r| (r["mode"].as_str().unwrap(), r["lanes"].as_str().unwrap())).collect();
+        assert_eq!(modes, [("gather", "scalar"), ("gather", "native"), ("pairs_once", "scalar"), ("pairs_once", "native")]);
+        for r in four {
+            assert_eq!(g["dimension"], r["dimension"]);
+            assert_eq!(g["state_hash"], r["state_hash"], "each pair once and the lane blocks must give the scalar gather's bits: {r}");
+        }
         // The per-pair buffer costs memory.
         assert!(p["bytes_per_particle"].as_f64().unwrap() > g["bytes_per_particle"].as_f64().unwrap());
     }
     assert_eq!(rows[0]["dimension"], 2);
-    assert_eq!(rows[2]["dimension"], 3);
+    assert_eq!(rows[4]["dimension"], 3);
     // Without a skin every step rebuilds the lists.
-    assert_eq!(rows[4]["rebuilds_per_step"], 1.0, "{}", rows[4]);
+    assert_eq!(rows[8]["rebuilds_per_step"], 1.0, "{}", rows[8]);
     assert!(text.contains("| 2D comparison, h = 1.3 dx | 2 |") && text.contains("pairs_once"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -45,6 +45,7 @@ mod error;
 mod fourtakas2019;
 mod integrator;
 mod kernel;
+pub mod lanes;
 pub mod liquid;
 mod morris1997;
 pub mod neighbours;
@@ -77,7 +78,7 @@ pub use liquid::{decode_state, encode_state, Liquid, LiquidVariable, RollKinemat
 pub use morris1997::Morris1997;
 pub use particles::{Particles, Rates};
 pub use plates::PlateFlow;
-pub use solver::{Counters, Kinematics, PairMode, Parts, Settings, Solver, SolverState};
+pub use solver::{Counters, Kinematics, Lanes, PairMode, Parts, Settings, Solver, SolverState};
 pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD, PARTICLES, WALL_PARTICLES};
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};

@@ -10,6 +10,7 @@
 
 use nalgebra::SVector;
 
+use crate::lanes::{dot, F4};
 use crate::viscosity::Viscosity;
 
 /// Morris laminar viscosity plus optional Monaghan artificial viscosity.
@@ -49,5 +50,22 @@ impl<const D: usize> Viscosity<D> for Morris1997 {
     }
     fn nu_for_time_step(&self) -> f64 {
         self.nu
+    }
+    #[inline(always)]
+    fn accel_lanes(&self, v_ij: &[F4; D], r_ij: &[F4; D], r2: F4, f: F4, rho_i: f64, rho_j: F4, vol_j: F4) -> [F4; D] {
+        let inv = F4::splat(1.0) / (r2 + F4::splat(self.eta2));
+        let ri = F4::splat(rho_i);
+        let lam = vol_j * F4::splat(self.nu) * (ri + rho_j) / ri * f * r2 * inv;
+        let mut a: [F4; D] = std::array::from_fn(|k| v_ij[k] * lam);
+        if self.art > 0.0 {
+            let vr = dot(v_ij, r_ij);
+            let mu = vr * inv;
+            let c = vol_j * rho_j * F4::splat(self.art) * mu / (F4::splat(0.5) * (ri + rho_j)) * f;
+            let approaching = vr.lt(F4::splat(0.0));
+            for k in 0..D {
+                a[k] = F4::select(approaching, a[k] + r_ij[k] * c, a[k]);
+            }
+        }
+        a
     }
 }

@@ -22,6 +22,7 @@ use crate::eos::EquationOfState;
 use crate::error::FluidError;
 use crate::integrator::Integrator;
 use crate::kernel::Kernel;
+use crate::lanes;
 use crate::neighbours::{fill_rows, CellList, Grid, NeighbourList};
 use crate::particles::{Particles, Rates};
 use crate::tank::Tank;
@@ -120,6 +121,20 @@ pub enum PairMode {
     PairsOnce,
 }
 
+/// How the gathers of a force evaluation run. All three give the same bits (checked by
+/// the tests): the same IEEE operations in the same order; only the speed differs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Lanes {
+    /// One neighbour at a time.
+    Scalar,
+    /// Blocks of four neighbours in [`lanes::F4`] lanes, compiled for the baseline CPU.
+    Portable,
+    /// Blocks of four, compiled for AVX2 where the CPU has it (chosen at run time), else
+    /// as [`Lanes::Portable`].
+    #[default]
+    Native,
+}
+
 /// The terms of one fluid-fluid pair (i < j) for both particles: `p` the pressure term
 /// of i (j's is `-p`); `d[s]`, `v[s]` the continuity-plus-diffusion and viscous terms of
 /// i (s = 0) and j (s = 1).
@@ -170,6 +185,8 @@ struct Ctx<const D: usize, K, E, Dd, V, W> {
     ff: NeighbourList,
     /// How the fluid-fluid terms are evaluated.
     mode: PairMode,
+    /// How the gathers run.
+    lanes: Lanes,
     /// [`PairMode::PairsOnce`]: the entries j > i of each row of `ff`, in its order.
     half: NeighbourList,
     /// For each entry of `ff`: 2 x its pair's index in `half` + the side (0: i < j), or
@@ -291,8 +308,34 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         let kernel = &self.kernel;
         let (wall_bc, walls_x, wf) = (&self.wall_bc, &self.walls_x, &self.wf);
         let rho0 = eos.rho0();
+        // Without a periodic axis the gathers run in blocks of neighbours (`lanes`: the same
+        // operations in the same order, so the same bits); the minimum image stays here.
+        let blocked = self.lanes != Lanes::Scalar && per.iter().all(|&q| q <= 0.0);
+        let view = lanes::View {
+            x,
+            v,
+            rho,
+            p,
+            vol,
+            bodies,
+            walls_x,
+            walls_vol: &self.walls_vol,
+            kernel,
+            diff: &self.diffusion,
+            visc: &self.viscosity,
+            m,
+            s2,
+            avx2: self.lanes == Lanes::Native && lanes::has_avx2(),
+        };
+        let view = &view;
         self.wall_state.par_iter_mut().with_min_len(WALL_PIECE).enumerate().for_each(|(w, st)| {
             let xw = walls_x[w];
+            let bw = body(&g, &kin, &xw, &SVector::zeros());
+            if blocked {
+                let s = view.wall_sums(&xw, wf.of(w));
+                *st = wall_bc.state(&s, &bw, &SVector::zeros(), |pp| eos.density(pp), rho0);
+                return;
+            }
             let mut s = WallSums::<D>::default();
             for &f in wf.of(w) {
                 let f = f as usize;
@@ -307,7 +350,6 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                 s.rho_r += r * (rho[f] * wk);
                 s.vw += v[f] * wk;
             }
-            let bw = body(&g, &kin, &xw, &SVector::zeros());
             *st = wall_bc.state(&s, &bw, &SVector::zeros(), |pp| eos.density(pp), rho0);
         });
         let (ff, fw, ws, wvol) = (&self.ff, &self.fw, &self.wall_state, &self.walls_vol);
@@ -390,6 +432,8 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                         d += t.d[side];
                         a += t.v[side];
                     }
+                } else if blocked {
+                    view.fluid(i, ff.of(i), &mut a, &mut d);
                 } else {
                     // The same terms as `pair`, written out: the hot loop stays inlined.
                     for &j in ff.of(i) {
@@ -408,24 +452,28 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                     }
                 }
                 let mut q = 0.0;
-                for &w in fw.of(i) {
-                    let w = w as usize;
-                    let xw = walls_x[w];
-                    let r = image(xi - xw, per);
-                    let r2 = r.norm_squared();
-                    if r2 >= s2 {
-                        continue;
+                if blocked {
+                    view.walls(i, fw.of(i), ws, &mut a, &mut d, &mut q);
+                } else {
+                    for &w in fw.of(i) {
+                        let w = w as usize;
+                        let xw = walls_x[w];
+                        let r = image(xi - xw, per);
+                        let r2 = r.norm_squared();
+                        if r2 >= s2 {
+                            continue;
+                        }
+                        let f = kernel.grad_factor(r2.sqrt());
+                        let st = &ws[w];
+                        let volw = wvol[w];
+                        // Pressure with m_w = rho_w V_w; the wall itself is at rest in this frame.
+                        let mut aw = r * (-volw * (pi + st.p) / ri * f);
+                        d += st.rho * volw * f * vi.dot(&r);
+                        aw += visc.accel(&(vi - st.v), &r, r2, f, ri, st.rho, volw);
+                        a += aw;
+                        // The wall feels -m a_w at x_w.
+                        q -= cross_z(&xw, &aw);
                     }
-                    let f = kernel.grad_factor(r2.sqrt());
-                    let st = &ws[w];
-                    let volw = wvol[w];
-                    // Pressure with m_w = rho_w V_w; the wall itself is at rest in this frame.
-                    let mut aw = r * (-volw * (pi + st.p) / ri * f);
-                    d += st.rho * volw * f * vi.dot(&r);
-                    aw += visc.accel(&(vi - st.v), &r, r2, f, ri, st.rho, volw);
-                    a += aw;
-                    // The wall feels -m a_w at x_w.
-                    q -= cross_z(&xw, &aw);
                 }
                 let mut acc = a + bi;
                 if friction {
@@ -557,6 +605,7 @@ where
             qpart: vec![0.0; n],
             ff: NeighbourList::default(),
             mode: PairMode::default(),
+            lanes: Lanes::default(),
             half: NeighbourList::default(),
             pair_slot: Vec::new(),
             pair_terms: Vec::new(),
@@ -639,6 +688,17 @@ where
             // The rates of the current state stay those of the last evaluation: same bits.
         }
         Ok(())
+    }
+
+    /// How the gathers run (the results are the same bits).
+    pub fn lanes(&self) -> Lanes {
+        self.ctx.lanes
+    }
+
+    /// Chooses how the gathers run; the results do not change (to the bit), only the
+    /// speed. Set-ups with a periodic axis always run [`Lanes::Scalar`].
+    pub fn set_lanes(&mut self, lanes: Lanes) {
+        self.ctx.lanes = lanes;
     }
 
     fn escaped(&self, i: usize) -> FluidError {

@@ -4,6 +4,7 @@
 //! Fourier transform, which keeps a low fill at rest free of particle clumping.
 
 use crate::kernel::Kernel;
+use crate::lanes::F4;
 
 /// Wendland C2: `W = alpha_D (1 - q/2)^4 (2 q + 1)` for `q = r/h < 2`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,6 +54,21 @@ impl<const D: usize> Kernel<D> for WendlandC2<D> {
         let a = 1.0 - 0.5 * q;
         // dW/dr = -5 alpha q a^3 / h, divided by r = q h.
         -5.0 * self.alpha * a * a * a * self.inv_h * self.inv_h
+    }
+    #[inline(always)]
+    fn w_lanes(&self, r: F4) -> F4 {
+        let q = r * F4::splat(self.inv_h);
+        let a = F4::splat(1.0) - F4::splat(0.5) * q;
+        let a2 = a * a;
+        let w = F4::splat(self.alpha) * a2 * a2 * (F4::splat(2.0) * q + F4::splat(1.0));
+        F4::select(q.ge(F4::splat(2.0)), F4::splat(0.0), w)
+    }
+    #[inline(always)]
+    fn grad_factor_lanes(&self, r: F4) -> F4 {
+        let q = r * F4::splat(self.inv_h);
+        let a = F4::splat(1.0) - F4::splat(0.5) * q;
+        let (ih, c) = (F4::splat(self.inv_h), F4::splat(-5.0 * self.alpha));
+        F4::select(q.ge(F4::splat(2.0)), F4::splat(0.0), c * a * a * a * ih * ih)
     }
 }
 

@@ -1,6 +1,6 @@
 //! Verification of the solver against exact figures (run coarse, in release).
 
-use slosh_fluid::{Kinematics, PairMode, SphConfig};
+use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig};
 
 /// Hydrostatic tank at rest (SPHERIC tank, 92 mm of water, level), `across` particles
 /// across the depth, after a damped settling of `duration` seconds (`Solver::settle`).
@@ -140,28 +140,40 @@ fn hydrostatic_tank_at_rest() {
 }
 
 /// One and two rayon threads give bit-identical states, and so does each pair evaluated
-/// once ([`PairMode::PairsOnce`]) on 1 and 2 threads.
+/// once ([`PairMode::PairsOnce`]) on 1 and 2 threads, and so do the gathers one neighbour
+/// at a time ([`Lanes::Scalar`]) and in portable blocks of four ([`Lanes::Portable`]),
+/// with and without the artificial viscosity's branch.
 #[test]
 fn one_and_two_threads_are_bit_identical() {
     let cfg = SphConfig { dx: 0.092 / 8.0, phi_fill: 0.1, ..Default::default() };
-    let run = |threads: usize, mode: PairMode| {
+    let run = |cfg: &SphConfig, threads: usize, mode: PairMode, lanes: Lanes| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut s = cfg.build(Kinematics { t0: 0.0, value: [0.1, 0.2, -0.5], slope: [0.2, -0.5, 0.0] }).unwrap();
             s.set_pair_mode(mode).unwrap();
+            s.set_lanes(lanes);
             s.advance_to(0.3).unwrap();
             s
         })
     };
-    let (a, b) = (run(1, PairMode::Gather), run(2, PairMode::Gather));
-    let pairs = [run(1, PairMode::PairsOnce), run(2, PairMode::PairsOnce)];
+    let (a, b) = (run(&cfg, 1, PairMode::Gather, Lanes::Native), run(&cfg, 2, PairMode::Gather, Lanes::Native));
+    let pairs = [run(&cfg, 1, PairMode::PairsOnce, Lanes::Native), run(&cfg, 2, PairMode::PairsOnce, Lanes::Native)];
+    let lanes = [run(&cfg, 1, PairMode::Gather, Lanes::Scalar), run(&cfg, 2, PairMode::Gather, Lanes::Portable), run(&cfg, 2, PairMode::PairsOnce, Lanes::Scalar)];
     assert!(a.counters().steps > 100 && a.counters().rebuilds > 1, "{:?}", a.counters());
     assert_eq!(a.save().to_bytes(), b.save().to_bytes());
     for c in &pairs {
         assert_eq!(a.save().to_bytes(), c.save().to_bytes(), "each pair once gives the gather's bits");
         assert_eq!(a.moment().to_bits(), c.moment().to_bits());
     }
+    for c in &lanes {
+        assert_eq!(a.save().to_bytes(), c.save().to_bytes(), "the lanes {:?} give the native blocks' bits", c.lanes());
+        assert_eq!(a.moment().to_bits(), c.moment().to_bits());
+    }
     assert_eq!(a.moment().to_bits(), b.moment().to_bits());
+    let art = SphConfig { alpha: 0.05, ..cfg };
+    let (n, s) = (run(&art, 2, PairMode::Gather, Lanes::Native), run(&art, 2, PairMode::Gather, Lanes::Scalar));
+    assert_ne!(n.save().to_bytes(), a.save().to_bytes(), "the artificial viscosity must act");
+    assert_eq!(n.save().to_bytes(), s.save().to_bytes(), "with the artificial viscosity too");
     assert!(a.max_speed() > 0.01, "the liquid must be moving");
 }
 

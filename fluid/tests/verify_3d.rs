@@ -2,7 +2,7 @@
 //! 62 mm apart) against independent references, at coarse resolution (8 particles
 //! across the 92 mm fill, h = 1.6 dx), in release.
 
-use slosh_fluid::{Kinematics, PairMode, SphConfig, TankSphD};
+use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, TankSphD};
 
 /// The coarsest resolution the set-up accepts: 8 particles across the fill.
 fn coarse() -> SphConfig {
@@ -93,25 +93,27 @@ fn reach_leaves_the_results_unchanged_and_is_enforced() {
 }
 
 /// One and two rayon threads give bit-identical 3D states and moments, and so does each
-/// pair evaluated once ([`PairMode::PairsOnce`], 2 threads).
+/// pair evaluated once ([`PairMode::PairsOnce`], 2 threads), and so do the gathers one
+/// neighbour at a time ([`Lanes::Scalar`]) and in portable blocks ([`Lanes::Portable`]).
 #[test]
 fn one_and_two_threads_are_bit_identical_in_3d() {
     let cfg = SphConfig { phi_fill: 0.1, ..coarse() };
-    let run = |threads: usize, mode: PairMode| {
+    let run = |threads: usize, mode: PairMode, lanes: Lanes| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut s = cfg.build_3d(Kinematics { t0: 0.0, value: [0.1, 0.2, -0.5], slope: [0.2, -0.5, 0.0] }, Some(0.3)).unwrap();
             s.set_pair_mode(mode).unwrap();
+            s.set_lanes(lanes);
             s.advance_to(0.1).unwrap();
             s
         })
     };
-    let (a, b) = (run(1, PairMode::Gather), run(2, PairMode::Gather));
-    let pairs = [run(2, PairMode::PairsOnce)];
+    let (a, b) = (run(1, PairMode::Gather, Lanes::Native), run(2, PairMode::Gather, Lanes::Native));
+    let pairs = [run(2, PairMode::PairsOnce, Lanes::Native), run(2, PairMode::Gather, Lanes::Scalar), run(2, PairMode::Gather, Lanes::Portable)];
     assert!(a.counters().steps > 300 && a.counters().rebuilds > 1, "{:?}", a.counters());
     assert_eq!(a.save().to_bytes(), b.save().to_bytes());
     for c in &pairs {
-        assert_eq!(a.save().to_bytes(), c.save().to_bytes(), "each pair once gives the gather's bits");
+        assert_eq!(a.save().to_bytes(), c.save().to_bytes(), "{:?} / {:?} give the native gather's bits", c.pair_mode(), c.lanes());
         assert_eq!(a.moment().to_bits(), c.moment().to_bits());
     }
     assert_eq!(a.moment().to_bits(), b.moment().to_bits());
