@@ -330,26 +330,26 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         let view = &view;
         self.wall_state.par_iter_mut().with_min_len(WALL_PIECE).enumerate().for_each(|(w, st)| {
             let xw = walls_x[w];
-            let bw = body(&g, &kin, &xw, &SVector::zeros());
-            if blocked {
-                let s = view.wall_sums(&xw, wf.of(w));
-                *st = wall_bc.state(&s, &bw, &SVector::zeros(), |pp| eos.density(pp), rho0);
-                return;
-            }
-            let mut s = WallSums::<D>::default();
-            for &f in wf.of(w) {
-                let f = f as usize;
-                let r = image(xw - x[f], per);
-                let r2 = r.norm_squared();
-                if r2 >= s2 {
-                    continue;
+            let s = if blocked {
+                view.wall_sums(&xw, wf.of(w))
+            } else {
+                let mut s = WallSums::<D>::default();
+                for &f in wf.of(w) {
+                    let f = f as usize;
+                    let r = image(xw - x[f], per);
+                    let r2 = r.norm_squared();
+                    if r2 >= s2 {
+                        continue;
+                    }
+                    let wk = kernel.w(r2.sqrt());
+                    s.w += wk;
+                    s.pw += p[f] * wk;
+                    s.rho_r += r * (rho[f] * wk);
+                    s.vw += v[f] * wk;
                 }
-                let wk = kernel.w(r2.sqrt());
-                s.w += wk;
-                s.pw += p[f] * wk;
-                s.rho_r += r * (rho[f] * wk);
-                s.vw += v[f] * wk;
-            }
+                s
+            };
+            let bw = body(&g, &kin, &xw, &SVector::zeros());
             *st = wall_bc.state(&s, &bw, &SVector::zeros(), |pp| eos.density(pp), rho0);
         });
         let (ff, fw, ws, wvol) = (&self.ff, &self.fw, &self.wall_state, &self.walls_vol);
