@@ -17,16 +17,23 @@ pub const STRUCTURE: &str = "structure";
 /// The instance name of the fluid slot.
 pub const FLUID: &str = "fluid";
 
+/// Reads a mass-motion table of a case, played at `period` when one is given.
+pub fn mass_table(case: &Case, file: &std::path::Path, columns: Option<&crate::case::MassColumns>, period: Option<f64>) -> Result<Tabulated> {
+    let cols = match columns {
+        Some(c) => TableColumns { t: c.t.clone(), xi: c.xi.clone(), xi_dot: c.xi_dot.clone(), xi_ddot: c.xi_ddot.clone() },
+        None => TableColumns::default(),
+    };
+    let table = Tabulated::from_csv(&case.resolve(file), &cols).context("structure.mass_motion")?;
+    match period {
+        Some(p) => table.played_at_period(p).context("structure.mass_motion.period"),
+        None => Ok(table),
+    }
+}
+
 /// Builds the mass-motion law of a case.
 pub fn mass_motion(case: &Case, cfg: &MassMotionConfig) -> Result<Arc<dyn MassMotion>> {
     Ok(match cfg {
-        MassMotionConfig::Table { file, columns, .. } => {
-            let cols = match columns {
-                Some(c) => TableColumns { t: c.t.clone(), xi: c.xi.clone(), xi_dot: c.xi_dot.clone(), xi_ddot: c.xi_ddot.clone() },
-                None => TableColumns::default(),
-            };
-            Arc::new(Tabulated::from_csv(&case.resolve(file), &cols).context("structure.mass_motion")?)
-        }
+        MassMotionConfig::Table { file, columns, period, .. } => Arc::new(mass_table(case, file, columns.as_ref(), *period)?),
         MassMotionConfig::Sinusoid { amplitude, period, phase_deg, ramp } => {
             Arc::new(Sinusoid::new(*amplitude, *period, phase_deg.to_radians(), *ramp).context("structure.mass_motion")?)
         }

@@ -247,11 +247,14 @@ pub enum BeyondEnd {
 /// moment) covers it from `start_time` to `end_time`, unless it says `"beyond_end": "hold"`.
 pub fn check_tables(case: &Case) -> Result<()> {
     let mut tables: Vec<(&str, &Path, &str, BeyondEnd)> = Vec::new();
-    let default_t = "t_s";
     match &case.structure {
-        StructureConfig::SphericRoll { mass_motion: MassMotionConfig::Table { file, columns, beyond_end }, .. } => {
-            let t = columns.as_ref().map_or(default_t, |c| c.t.as_str());
-            tables.push(("structure.mass_motion", file, t, *beyond_end));
+        StructureConfig::SphericRoll { mass_motion: MassMotionConfig::Table { file, columns, beyond_end, period }, .. } => {
+            if *beyond_end != BeyondEnd::Hold {
+                // The table as it will be played: stretched when a period is given.
+                let table = crate::build::mass_table(case, file, columns.as_ref(), *period)?;
+                let (first, last) = table.time_range();
+                check_cover(case, "structure.mass_motion", &case.resolve(file), first, last, period.is_some())?;
+            }
         }
         StructureConfig::Prescribed { motion: PrescribedConfig::Table { file, time_column, beyond_end, .. } } => {
             tables.push(("structure.motion", file, time_column, *beyond_end));
@@ -270,18 +273,25 @@ pub fn check_tables(case: &Case) -> Result<()> {
         let (Some(first), Some(last)) = (t.first().copied(), t.last().copied()) else {
             bail!("`{field}.file`: `{}` has no rows", path.display());
         };
-        let tol = 1e-9 * case.end_time.abs().max(1.0);
-        if last < case.end_time - tol || first > case.start_time + tol {
-            bail!(
-                "`{field}.file`: `{}` covers {} s to {} s, the run {} s to {} s: a table shorter than the run would be held \
-                 at its end value; shorten the run or set `{field}.beyond_end` to \"hold\"",
-                path.display(),
-                crate::num::fmt(first),
-                crate::num::fmt(last),
-                crate::num::fmt(case.start_time),
-                crate::num::fmt(case.end_time)
-            );
-        }
+        check_cover(case, field, &path, first, last, false)?;
+    }
+    Ok(())
+}
+
+/// Refuses a table whose times `first..last` do not cover the run.
+fn check_cover(case: &Case, field: &str, path: &Path, first: f64, last: f64, stretched: bool) -> Result<()> {
+    let tol = 1e-9 * case.end_time.abs().max(1.0);
+    if last < case.end_time - tol || first > case.start_time + tol {
+        let played = if stretched { format!(" (played at `{field}.period`)") } else { String::new() };
+        bail!(
+            "`{field}.file`: `{}` covers {} s to {} s{played}, the run {} s to {} s: a table shorter than the run would be held \
+             at its end value; shorten the run or set `{field}.beyond_end` to \"hold\"",
+            path.display(),
+            crate::num::fmt(first),
+            crate::num::fmt(last),
+            crate::num::fmt(case.start_time),
+            crate::num::fmt(case.end_time)
+        );
     }
     Ok(())
 }
@@ -442,6 +452,12 @@ pub enum MassMotionConfig {
         /// A table that ends before the run: an error (default) or `hold` its last value.
         #[serde(default)]
         beyond_end: BeyondEnd,
+        /// Play the table at this mean period [s] (its shape kept, time stretched,
+        /// velocity and acceleration rescaled); absent: as recorded. The table's own
+        /// mean period is that of the up-crossings of xi through zero (1.957 s for the
+        /// measured record).
+        #[serde(default)]
+        period: Option<f64>,
     },
     /// `xi = A sin(2 pi t / T + phase)` with an optional ramp.
     Sinusoid {
@@ -821,7 +837,12 @@ impl Case {
                 check("structure.initial.phi_deg", initial.phi_deg, true, "")?;
                 check("structure.initial.phi_dot_deg_s", initial.phi_dot_deg_s, true, "")?;
                 match mass_motion {
-                    MassMotionConfig::Table { file, .. } => self.check_file("structure.mass_motion.file", file)?,
+                    MassMotionConfig::Table { file, period, .. } => {
+                        self.check_file("structure.mass_motion.file", file)?;
+                        if let Some(p) = period {
+                            check("structure.mass_motion.period", *p, *p > 0.0, "must be positive")?;
+                        }
+                    }
                     MassMotionConfig::Sinusoid { amplitude, period, phase_deg, ramp } => {
                         check("structure.mass_motion.amplitude", *amplitude, true, "")?;
                         check("structure.mass_motion.period", *period, *period > 0.0, "must be positive")?;

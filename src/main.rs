@@ -265,10 +265,19 @@ enum Command {
         /// Merge a study's folder (its plan.json and samples/) into the outputs.
         #[arg(long, value_name = "DIR")]
         merge: Option<PathBuf>,
+        /// With --merge: store the study's completed SPH samples as data in
+        /// cases/data/validation/<drive>/, SOURCE saying where they are recorded.
+        #[arg(long, value_name = "SOURCE", requires = "merge")]
+        store: Option<String>,
         /// The SPH samples: `stored` (the figures of docs/results, the finer levels
         /// listed as jobs only) or `run` (hours on two cores).
         #[arg(long, default_value = "stored")]
         sph: String,
+        /// The liquid samples' drive: `estimated` (each liquid at its estimated period,
+        /// `slosh drive spheric9`, its uncertainty an input) or `recorded` (the mass
+        /// motion as recorded, the empty run's).
+        #[arg(long, default_value = "estimated")]
+        drive: String,
         /// Fit the fill and the rig's friction to the water record with the
         /// shallow-water model, then predict every liquid with them.
         #[arg(long)]
@@ -283,6 +292,21 @@ enum Command {
         /// No progress lines.
         #[arg(long)]
         quiet: bool,
+    },
+    /// The drive of each liquid run: the mean period its mass was driven at, estimated
+    /// from the measured roll of 0-16 s, with its uncertainty and every estimator.
+    Drive {
+        /// Which benchmark: `spheric9`.
+        name: String,
+        /// Liquids, comma separated: water, oil, glycerin.
+        #[arg(long, value_delimiter = ',', default_value = "water,oil,glycerin")]
+        liquids: Vec<String>,
+        /// The `cases/` folder that holds `data/`.
+        #[arg(long, default_value = "cases")]
+        cases: PathBuf,
+        /// Print the estimates as one JSON array.
+        #[arg(long)]
+        json: bool,
     },
     /// Validate a case file (and the files it names) without running it.
     Check {
@@ -502,7 +526,7 @@ fn real_main() -> Result<bool> {
             println!("outputs in {}", out.display());
             Ok(true)
         }
-        Command::Validate { name, models, liquids, jobs, write_jobs, merge, sph, calibrate, rig_from, out, quiet } => {
+        Command::Validate { name, models, liquids, jobs, write_jobs, merge, store, sph, drive, calibrate, rig_from, out, quiet } => {
             if name != "spheric9" {
                 anyhow::bail!("unknown benchmark `{name}` (known: spheric9)");
             }
@@ -517,14 +541,38 @@ fn real_main() -> Result<bool> {
                 merge,
                 out: out.clone(),
                 sph,
+                drive,
                 calibrate,
                 rig_from,
                 cases: PathBuf::from("cases"),
                 verbose: !quiet,
             };
+            if let (Some(dir), Some(source)) = (&s.merge, &store) {
+                let ids = validate::store_samples(dir, &s.cases, source)?;
+                eprintln!("validate: {} SPH sample(s) stored in {}: {}", ids.len(), s.cases.join(validate::STORED_DIR).display(), ids.join(", "));
+            }
             validate::validate(&s)?;
             print!("{}", std::fs::read_to_string(out.join("validation.md")).unwrap_or_default().split("\n## Numerical").next().unwrap_or_default());
             println!("wall time {:.1} s; outputs in {}", t0.elapsed().as_secs_f64(), out.display());
+            Ok(true)
+        }
+        Command::Drive { name, liquids, cases, json } => {
+            if name != "spheric9" {
+                anyhow::bail!("unknown benchmark `{name}` (known: spheric9)");
+            }
+            let liquids = validate::names("--liquids", &liquids, &validate::LIQUIDS)?;
+            let est: Vec<_> = liquids.iter().map(|l| slosh::drive::estimate(&cases, l)).collect::<anyhow::Result<_>>()?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&est)?);
+            } else {
+                println!("recorded mass motion: mean period {:.4} s (up-crossings of xi)", est.first().map_or(f64::NAN, |e| e.record_period_s));
+                println!("| liquid | drive period [s] | u [s] | estimators [s] |");
+                println!("|---|---|---|---|");
+                for e in &est {
+                    let list: Vec<String> = e.estimators.iter().map(|x| format!("{}: {:.4}", x.name, x.period_s)).collect();
+                    println!("| {} | {:.4} | {:.4} | {} |", e.liquid, e.period_s, e.u_s, list.join("; "));
+                }
+            }
             Ok(true)
         }
         Command::Check { case, overrides, force } => {

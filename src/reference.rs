@@ -40,6 +40,118 @@ impl RollHistory {
     pub fn max_abs(&self, t_end: f64) -> f64 {
         self.t.iter().zip(&self.phi_deg).filter(|(t, _)| **t <= t_end + 1e-9).fold(0.0, |m, (_, p)| m.max(p.abs()))
     }
+
+    /// Max |phi| over `t <= t_end` when the record reaches `t_end`, else `None` (a
+    /// record that ends earlier has no maximum over that window).
+    pub fn max_abs_within(&self, t_end: f64) -> Option<f64> {
+        self.covers(t_end).then(|| self.max_abs(t_end))
+    }
+
+    /// Whether the record reaches `t` (within 1 ms, its sampling).
+    pub fn covers(&self, t: f64) -> bool {
+        self.t.last().is_some_and(|l| *l + 1e-3 >= t)
+    }
+
+    /// The up-crossings of the roll through zero ([`upcrossings`]).
+    pub fn upcrossings(&self) -> Vec<f64> {
+        upcrossings(&self.t, &self.phi_deg)
+    }
+}
+
+/// How far below zero [deg] a roll must have gone since its last up-crossing for the
+/// next one to count: the measured roll is quantised by the encoder's 0.018 deg step,
+/// and a roll at rest or barely moving must not count its noise as cycles.
+pub const UPCROSSING_HYSTERESIS_DEG: f64 = 0.05;
+
+/// The times at which a roll crosses zero upwards [s], linearly interpolated between
+/// the samples on either side; after one, the next counts only once the roll has been
+/// below `-UPCROSSING_HYSTERESIS_DEG`.
+pub fn upcrossings(t: &[f64], phi_deg: &[f64]) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut armed = false;
+    for i in 1..t.len().min(phi_deg.len()) {
+        let (y0, y1) = (phi_deg[i - 1], phi_deg[i]);
+        if y0 < -UPCROSSING_HYSTERESIS_DEG {
+            armed = true;
+        }
+        if armed && y0 < 0.0 && y1 >= 0.0 {
+            out.push(t[i - 1] - y0 * (t[i] - t[i - 1]) / (y1 - y0));
+            armed = false;
+        }
+    }
+    out
+}
+
+/// The mean period of the up-crossings that fall in `[t0, t1]`: `(last - first) / (n - 1)`,
+/// `None` with fewer than two.
+pub fn mean_period(crossings: &[f64], t0: f64, t1: f64) -> Option<f64> {
+    let c: Vec<f64> = crossings.iter().copied().filter(|c| *c >= t0 && *c <= t1).collect();
+    (c.len() >= 2).then(|| (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64)
+}
+
+/// The phase-lag windows [s] that summaries and the validation report.
+pub const LAG_WINDOWS: [(f64, f64); 3] = [(0.0, 10.0), (10.0, 20.0), (20.0, 30.0)];
+
+/// The mean delay [s] of a run's up-crossings behind the measured ones in `[t0, t1)`:
+/// each measured up-crossing in the window is paired with the run's nearest one, which
+/// must lie within half a cycle (the measured crossings' mean spacing) of it. Positive:
+/// the run is behind. `None` when the run or the record ends before `t1`, or no crossing
+/// pairs.
+pub fn phase_lag(run: &[f64], run_end: f64, measured: &[f64], measured_end: f64, t0: f64, t1: f64) -> Option<f64> {
+    if run_end + 1e-3 < t1 || measured_end + 1e-3 < t1 || measured.len() < 2 {
+        return None;
+    }
+    let half = 0.5 * (measured[measured.len() - 1] - measured[0]) / (measured.len() - 1) as f64;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for &m in measured.iter().filter(|m| **m >= t0 && **m < t1) {
+        let k = run.partition_point(|r| *r < m);
+        let near = [k.checked_sub(1), Some(k)].into_iter().flatten().filter_map(|j| run.get(j)).min_by(|a, b| (*a - m).abs().total_cmp(&(*b - m).abs()));
+        if let Some(r) = near.filter(|r| (*r - m).abs() < half) {
+            sum += r - m;
+            n += 1;
+        }
+    }
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// The phase lags of a run against a measured roll over [`LAG_WINDOWS`], as JSON
+/// (`{"0-10": s, "10-20": s, "20-30": s}`, null where either history ends first).
+pub fn phase_lags_json(run_t: &[f64], run_phi_deg: &[f64], measured: &RollHistory) -> serde_json::Value {
+    let run = upcrossings(run_t, run_phi_deg);
+    let meas = measured.upcrossings();
+    let (re, me) = (run_t.last().copied().unwrap_or(f64::NEG_INFINITY), measured.t.last().copied().unwrap_or(f64::NEG_INFINITY));
+    let mut o = serde_json::Map::new();
+    for (a, b) in LAG_WINDOWS {
+        o.insert(format!("{a:.0}-{b:.0}"), serde_json::json!(phase_lag(&run, re, &meas, me, a, b)));
+    }
+    serde_json::Value::Object(o)
+}
+
+#[cfg(test)]
+mod lag_tests {
+    use super::*;
+
+    #[test]
+    fn a_shifted_sine_lags_by_its_shift_and_noise_does_not_count() {
+        let t: Vec<f64> = (0..31001).map(|i| i as f64 * 1e-3).collect();
+        let w = 2.0 * std::f64::consts::PI / 1.95;
+        let m: Vec<f64> = t.iter().map(|t| 5.0 * (w * t).sin()).collect();
+        let d = 0.037;
+        let r: Vec<f64> = t.iter().map(|t| 5.0 * (w * (t - d)).sin()).collect();
+        let (cm, cr) = (upcrossings(&t, &m), upcrossings(&t, &r));
+        for (a, b) in LAG_WINDOWS {
+            let lag = phase_lag(&cr, 31.0, &cm, 31.0, a, b).unwrap();
+            assert!((lag - d).abs() < 1e-6, "{lag}");
+        }
+        assert!((mean_period(&cm, 0.0, 31.0).unwrap() - 1.95).abs() < 1e-6);
+        // A run that ends at 25 s has no 20-30 s lag; a record that does neither.
+        assert_eq!(phase_lag(&cr, 25.0, &cm, 31.0, 20.0, 30.0), None);
+        assert_eq!(phase_lag(&cr, 31.0, &cm, 16.0, 10.0, 20.0), None);
+        // Quantisation noise about zero is not a cycle.
+        let noisy = [0.0, -0.018, 0.0, -0.018, 0.0, -0.3, 0.2];
+        let tt: Vec<f64> = (0..noisy.len()).map(|i| i as f64).collect();
+        assert_eq!(upcrossings(&tt, &noisy).len(), 1);
+    }
 }
 
 /// Windowed maxima of |phi| while a run goes: "0-20", "0-30" and "all".

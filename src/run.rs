@@ -1144,14 +1144,18 @@ fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: O
     if let (Some(r), Some(cfg)) = (reference, &case.reference) {
         let (sq, nsq, rms_window) = (tally.sq, tally.nsq, tally.rms_window);
         let rms = if nsq > 0 { serde_json::json!((sq / nsq as f64).sqrt()) } else { serde_json::Value::Null };
-        let reached_30 = t_end + 1e-9 >= 30.0;
+        // Over 0-30 s only when the run and the record both got there; `rms_error_deg`
+        // names its window (a record of 0-16 s gives its RMS over 0-16 s there).
+        let reached_30 = t_end + 1e-9 >= 30.0 && r.covers(30.0);
         summary["reference"] = serde_json::json!({
             "column": cfg.column,
-            // Over 0-30 s only when the run got there; `rms_error_deg` names its window.
             "rms_error_deg_0_30": if reached_30 { rms.clone() } else { serde_json::Value::Null },
             "rms_error_deg": { "value": rms,
                                "window_s": if nsq > 0 { serde_json::json!([rms_window.0, rms_window.1]) } else { serde_json::Value::Null } },
-            "max_abs_phi_deg": { "0-20": r.max_abs(20.0), "0-30": r.max_abs(30.0), "all": r.max_abs(t_end) },
+            "max_abs_phi_deg": { "0-20": r.max_abs_within(20.0), "0-30": r.max_abs_within(30.0), "all": r.max_abs(t_end) },
+            "record_end_s": r.t.last(),
+            // Mean delay of the run's up-crossings behind the record's [s].
+            "phase_lag_s": crate::reference::phase_lags_json(&tally.t_hist, &tally.phi_hist, r),
         });
     }
     summary

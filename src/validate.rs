@@ -55,114 +55,12 @@ pub const FILL_U_M: f64 = 0.001;
 /// The mean period of the mass motion [s] (SPEC), for energy per cycle.
 pub const DRIVE_PERIOD_S: f64 = 1.957;
 
-/// SPH figures from `docs/results/benchmark.md` (2D, 2026-12-13) and
-/// `docs/results/sph_3d.md` (3D, 2026-12-17): particles across, max |phi| 0-20 and
-/// 0-30 s, RMS vs the measured water roll 0-30 s, and where the figures are recorded.
-fn stored_sph(liquid: &str, model: &str) -> Vec<(u32, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
-    const B: &str = STORED_SOURCE;
-    const NOFRICTION16: &str = "docs/results/validation.md (the 2D SPH water without the friction at 16 across, 2026-12-17)";
-    const NOFRICTION_EVENING: &str = "docs/results/validation.md (the 2D SPH without the friction, finer levels run 2026-12-17 evening)";
-    const NOFRICTION24: &str = "docs/results/validation.md (the 2D SPH oil and glycerin without the friction at 24 across, 2026-12-18)";
-    const WATER36: &str = "docs/results/validation.md (the 2D SPH water at 36 across, 2026-12-17 night)";
-    const WATER48: &str = "docs/results/validation.md (the 2D SPH water at 48 across: 0-20 s from its checkpoint at 20 s, 2026-12-18)";
-    const WATER12: &str = "docs/results/benchmark.md (0-30 s) and sph_3d.md (0-20 s and RMS: the re-run beside the 3D water, 2026-12-17)";
-    const OIL: &str = "docs/results/sph_3d.md (the 2D oil beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
-    const GLY: &str = "docs/results/sph_3d.md (the 2D glycerin beside the 3D run, re-run 2026-12-17: 0-30 s as benchmark.md)";
-    match (liquid, model) {
-        ("water", "sph") => vec![
-            (48, Some(10.57), None, None, WATER48),
-            (36, Some(10.47), Some(12.57), Some(2.64), WATER36),
-            (24, Some(10.27), Some(12.47), Some(2.49), B),
-            (16, None, Some(12.23), Some(2.41), B),
-            (12, Some(10.03), Some(12.18), Some(2.51), B),
-        ],
-        ("oil", "sph") => vec![(24, Some(10.31), Some(11.77), None, B), (12, Some(10.40), Some(11.80), None, B)],
-        ("glycerin", "sph") => vec![(24, Some(12.20), Some(12.91), None, B), (12, Some(12.25), Some(12.99), None, B)],
-        ("water", "sph_nofriction") => vec![
-            (24, Some(10.00), Some(11.77), Some(2.42), NOFRICTION_EVENING),
-            (16, Some(10.54), Some(12.75), Some(2.72), NOFRICTION16),
-            (12, Some(10.64), Some(12.88), Some(2.83), WATER12),
-        ],
-        ("oil", "sph_nofriction") => vec![
-            (24, Some(10.05), Some(12.12), None, NOFRICTION24),
-            (16, Some(10.27), Some(12.23), None, NOFRICTION_EVENING),
-            (12, Some(10.22), Some(12.32), None, OIL),
-        ],
-        ("glycerin", "sph_nofriction") => vec![
-            (24, Some(7.92), Some(8.60), None, NOFRICTION24),
-            (16, Some(7.96), Some(8.64), None, NOFRICTION_EVENING),
-            (12, Some(8.00), Some(8.70), None, GLY),
-        ],
-        // docs/results/sph_3d.md: the coupled 3D runs at the `3d` preset (2026-12-17).
-        ("water", "sph3d") => vec![(8, Some(11.03), Some(12.69), Some(2.56), STORED_SOURCE_3D)],
-        ("glycerin", "sph3d") => vec![(8, Some(12.67), Some(13.78), None, STORED_SOURCE_3D)],
-        ("oil", "sph3d") => vec![(8, Some(11.37), Some(13.05), None, STORED_SOURCE_3D)],
-        _ => vec![],
-    }
-}
-
-const STORED_SOURCE: &str = "docs/results/benchmark.md (slosh benchmark spheric9, 2026-12-13)";
-const STORED_SOURCE_3D: &str = "docs/results/sph_3d.md (the coupled 3D run, `3d` preset, 2026-12-17)";
-
 /// Whether the 2D SPH (with the wall friction, 12 across) is spot-checked on the input of
 /// this role (the cheap models' sample with the same overrides): every input moved one
 /// at a time (the fill, the viscosity, each rig group, the fitted rig) except the raw
 /// mass motion, an experimental component the shallow water gives.
 fn sph_spot_checked(role: &str) -> bool {
     role != "drive_raw"
-}
-
-/// 2D SPH spot-checks of the inputs (12 across, the wall friction on; one input moved at a
-/// time, the overrides of the cheap models' sample of the same role): role, max |phi| 0-20
-/// and 0-30 s, RMS vs the measured water roll 0-30 s, and where the run is recorded.
-fn stored_sph_inputs(liquid: &str, model: &str) -> Vec<(&'static str, Option<f64>, Option<f64>, Option<f64>, &'static str)> {
-    const IDENTIFY: &str = "docs/results/identify.md (the water case with the fitted rig K_df, B_phi, I0+S_G, 2026-12-13)";
-    const SPOT: &str = "docs/results/validation.md (SPH spot-checks of the inputs, 2026-12-17)";
-    const SPOT_NIGHT: &str = "docs/results/validation.md (SPH spot-checks of the inputs: the rig's groups and oil's viscosity, 2026-12-17 night)";
-    const SPOT_EVENING: &str = "docs/results/validation.md (SPH spot-checks of the inputs: water's viscosity and oil, 2026-12-17 evening)";
-    const SPOT_GLYCERIN: &str = "docs/results/validation.md (SPH spot-checks of the inputs: glycerin's fill, fitted rig and rig groups, 2026-12-18)";
-    match (liquid, model) {
-        ("water", "sph") => vec![
-            ("rig_fitted", Some(9.05), Some(10.95), Some(2.20), IDENTIFY),
-            ("fill+", Some(10.03), Some(12.35), Some(2.56), SPOT),
-            ("fill-", Some(10.10), Some(12.38), Some(2.45), SPOT),
-            ("visc+", Some(10.08), Some(12.32), Some(2.45), SPOT_EVENING),
-            ("visc-", Some(9.98), Some(12.00), Some(2.42), SPOT_EVENING),
-            ("rig0+", Some(9.44), Some(11.38), Some(2.27), SPOT_NIGHT),
-            ("rig0-", Some(10.53), Some(12.71), Some(2.63), SPOT_NIGHT),
-            ("rig1+", Some(9.86), Some(11.95), Some(2.45), SPOT_NIGHT),
-            ("rig1-", Some(10.23), Some(12.54), Some(2.58), SPOT_NIGHT),
-            ("rig2+", Some(10.03), Some(12.15), Some(2.46), SPOT_NIGHT),
-            ("rig2-", Some(10.27), Some(12.42), Some(2.57), SPOT_NIGHT),
-        ],
-        ("oil", "sph") => vec![
-            ("rig_fitted", Some(9.80), Some(10.93), None, SPOT_EVENING),
-            ("fill+", Some(10.34), Some(11.56), None, SPOT_EVENING),
-            ("fill-", Some(10.49), Some(11.68), None, SPOT_EVENING),
-            ("visc+", Some(10.49), Some(11.78), None, SPOT_NIGHT),
-            ("visc-", Some(10.29), Some(11.58), None, SPOT_NIGHT),
-            ("rig0+", Some(10.20), Some(11.52), None, SPOT_NIGHT),
-            ("rig0-", Some(10.57), Some(11.98), None, SPOT_NIGHT),
-            ("rig1+", Some(10.27), Some(11.53), None, SPOT_NIGHT),
-            ("rig1-", Some(10.47), Some(11.89), None, SPOT_NIGHT),
-            ("rig2+", Some(10.36), Some(11.75), None, SPOT_NIGHT),
-            ("rig2-", Some(10.44), Some(11.74), None, SPOT_NIGHT),
-        ],
-        ("glycerin", "sph") => vec![
-            ("visc+", Some(13.46), Some(14.57), None, SPOT),
-            ("visc-", Some(10.79), Some(11.35), None, SPOT),
-            ("rig_fitted", Some(11.76), Some(12.48), None, SPOT_GLYCERIN),
-            ("fill+", Some(12.16), Some(12.88), None, SPOT_GLYCERIN),
-            ("fill-", Some(12.33), Some(13.10), None, SPOT_GLYCERIN),
-            ("rig0+", Some(12.08), Some(12.82), None, SPOT_GLYCERIN),
-            ("rig0-", Some(12.41), Some(13.16), None, SPOT_GLYCERIN),
-            ("rig1+", Some(12.17), Some(12.89), None, SPOT_GLYCERIN),
-            ("rig1-", Some(12.32), Some(13.09), None, SPOT_GLYCERIN),
-            ("rig2+", Some(12.20), Some(12.96), None, SPOT_GLYCERIN),
-            ("rig2-", Some(12.29), Some(13.02), None, SPOT_GLYCERIN),
-        ],
-        _ => vec![],
-    }
 }
 
 /// Figures of a sample taken from a stored result instead of a run.
@@ -172,8 +70,100 @@ pub struct Stored {
     pub max_deg: [Option<f64>; 2],
     /// RMS against the measured water roll over 0-20 and 0-30 s [deg].
     pub rms_deg: [Option<f64>; 2],
+    /// Phase lags behind the measured roll over 0-10, 10-20, 20-30 s [s].
+    #[serde(default)]
+    pub lag_s: [Option<f64>; 3],
     /// Where the figures come from.
     pub source: String,
+}
+
+/// The folder of the stored samples, relative to the `cases/` folder: one JSON file a
+/// sample ([`StoredSample`]), under a folder per drive (`recorded/`, `estimated/`).
+pub const STORED_DIR: &str = "data/validation";
+
+/// The figures of a stored sample, by the names of [`QUANTITIES`].
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct StoredFigures {
+    /// Max |phi| over 0-20 s [deg].
+    pub max_0_20: Option<f64>,
+    /// Max |phi| over 0-30 s [deg].
+    pub max_0_30: Option<f64>,
+    /// RMS against the measured water roll over 0-20 s [deg].
+    #[serde(default)]
+    pub rms_0_20: Option<f64>,
+    /// RMS against the measured water roll over 0-30 s [deg].
+    pub rms_0_30: Option<f64>,
+    /// Phase lag over 0-10 s [s].
+    #[serde(default)]
+    pub lag_0_10: Option<f64>,
+    /// Phase lag over 10-20 s [s].
+    #[serde(default)]
+    pub lag_10_20: Option<f64>,
+    /// Phase lag over 20-30 s [s].
+    #[serde(default)]
+    pub lag_20_30: Option<f64>,
+}
+
+/// The roll at a few times of a stored run, for re-running its start and checking that
+/// the solver still gives the same numbers.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Fingerprint {
+    /// Times [s] (rows of the run's `timeseries.csv`).
+    pub t_s: Vec<f64>,
+    /// The roll angle at those times [rad].
+    pub phi_rad: Vec<f64>,
+}
+
+/// A stored sample: a run made earlier (hours of SPH), kept as data with what it was.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StoredSample {
+    /// The sample's id in the study's plan.
+    pub id: String,
+    /// `recorded` or `estimated`.
+    pub drive: String,
+    /// The case file, relative to the `cases/` folder.
+    pub case: PathBuf,
+    /// The overrides it ran with (the plan's, which must match for the figures to be used).
+    pub overrides: Vec<String>,
+    /// The code's commit it ran at, when known.
+    pub commit: Option<String>,
+    /// Where the run and its figures are recorded.
+    pub source: String,
+    /// The figures.
+    pub figures: StoredFigures,
+    /// The run's `summary.json`, when it was kept.
+    #[serde(default)]
+    pub summary: Option<serde_json::Value>,
+    /// The roll at a few early times, when kept.
+    #[serde(default)]
+    pub fingerprint: Option<Fingerprint>,
+}
+
+impl StoredSample {
+    /// Reads every stored sample of a drive from `cases/data/validation/<drive>/`.
+    pub fn load_all(cases: &Path, drive: &str) -> Result<Vec<StoredSample>> {
+        let dir = cases.join(STORED_DIR).join(drive);
+        let mut out = Vec::new();
+        let Ok(entries) = std::fs::read_dir(&dir) else { return Ok(out) };
+        let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect();
+        files.sort();
+        for f in files {
+            let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read `{}`", f.display()))?;
+            let st: StoredSample = serde_json::from_str(&text).map_err(|e| anyhow!("stored sample `{}`: {e}", f.display()))?;
+            if st.drive != drive {
+                bail!("stored sample `{}`: its drive is `{}`, its folder's `{drive}`", f.display(), st.drive);
+            }
+            out.push(st);
+        }
+        Ok(out)
+    }
+
+    /// The figures as a sample's [`Stored`].
+    pub fn stored(&self) -> Stored {
+        let f = &self.figures;
+        Stored { max_deg: [f.max_0_20, f.max_0_30], rms_deg: [f.rms_0_20, f.rms_0_30], lag_s: [f.lag_0_10, f.lag_10_20, f.lag_20_30], source: self.source.clone() }
+    }
 }
 
 /// One independent run of a study.
@@ -261,7 +251,22 @@ pub struct Plan {
     pub samples: Vec<Sample>,
     /// The measured record [path].
     pub record: PathBuf,
+    /// The drive of the liquid samples: `estimated` (each liquid at its estimated
+    /// period, `crate::drive`) or `recorded` (the mass motion as recorded).
+    #[serde(default = "recorded")]
+    pub drive: String,
+    /// The liquids' estimated drives (their periods are the liquid samples' with the
+    /// `estimated` drive; their uncertainties are an input of every model).
+    #[serde(default)]
+    pub drives: Vec<crate::drive::DriveEstimate>,
 }
+
+fn recorded() -> String {
+    "recorded".into()
+}
+
+/// The drive names `--drive` takes.
+pub const DRIVES: [&str; 2] = ["estimated", "recorded"];
 
 /// What a sample gave.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -274,6 +279,10 @@ pub struct Outcome {
     pub max_deg: [Option<f64>; 2],
     /// RMS vs the measured water roll 0-20, 0-30 s [deg] (water only).
     pub rms_deg: [Option<f64>; 2],
+    /// Phase lag behind the measured roll of its liquid over 0-10, 10-20, 20-30 s [s]
+    /// (`crate::reference::phase_lag`).
+    #[serde(default)]
+    pub lag_s: [Option<f64>; 3],
     /// Wall time [s].
     pub wall_s: Option<f64>,
     /// The error of a failed run.
@@ -297,6 +306,8 @@ pub struct Settings {
     pub out: PathBuf,
     /// `stored` or `run` for the SPH samples.
     pub sph: String,
+    /// `estimated` or `recorded` ([`DRIVES`]).
+    pub drive: String,
     /// Fit the water record with the shallow-water model and predict the others.
     pub calibrate: bool,
     /// Take the rig (and the calibration) from this earlier study's `plan.json`
@@ -395,9 +406,9 @@ fn identify_rig(cases: &Path, out: &Path, verbose: bool) -> Result<RigUncertaint
 
 /// Fits the fill and one friction factor on K_df and B_phi to the measured water roll
 /// with the shallow-water model (0-30 s).
-fn calibrate_water(cases: &Path, out: &Path, verbose: bool) -> Result<Calibration> {
+fn calibrate_water(cases: &Path, out: &Path, drive: &str, verbose: bool) -> Result<Calibration> {
     let case_file = cases.join("spheric9_water_sw.json");
-    let overrides = vec!["fluid.tank.fill=0.092".to_string(), "output.plot=false".to_string()];
+    let overrides = vec![drive.to_string(), "fluid.tank.fill=0.092".to_string(), "output.plot=false".to_string()];
     let params = ["fluid.tank.fill".to_string(), "structure.params.K_df+structure.params.B_phi".to_string()];
     let groups = identify::groups(&case_file, &overrides, &params)?;
     let s = identify::Settings { case_file, overrides, groups, window: Some((0.0, 30.0)), step: 0.05, tol: 1e-4, max_iterations: 60, verbose };
@@ -427,6 +438,19 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     if !(s.sph == "stored" || s.sph == "run") {
         bail!("--sph `{}`: expected `stored` (take the SPH figures of docs/results) or `run`", s.sph);
     }
+    if !DRIVES.contains(&s.drive.as_str()) {
+        bail!("--drive `{}`: expected `estimated` (each liquid at its estimated period, `slosh drive spheric9`) or `recorded`", s.drive);
+    }
+    let drives: Vec<crate::drive::DriveEstimate> = s.liquids.iter().map(|l| crate::drive::estimate(&s.cases, l)).collect::<Result<_>>()?;
+    let drive_of = |liquid: &str| drives.iter().find(|d| d.liquid == liquid);
+    // The override that sets a liquid sample's drive (the period rounded as the shipped
+    // cases carry it), and the pair that moves it by its uncertainty.
+    let period_override = |p: f64| format!("structure.mass_motion.period={}", crate::drive::rounded(p));
+    let drive_override = |liquid: &str| match (s.drive.as_str(), drive_of(liquid)) {
+        ("estimated", Some(d)) => period_override(d.period_s),
+        _ => "structure.mass_motion.period=null".to_string(),
+    };
+    let stored_all = StoredSample::load_all(&s.cases, &s.drive)?;
     std::fs::create_dir_all(&s.out).with_context(|| format!("cannot create `{}`", s.out.display()))?;
     let cases = &s.cases;
     let record = cases.join("data/spheric9_T1-94_A100mm.csv");
@@ -459,7 +483,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     let calibration = match (s.calibrate, earlier.as_ref().and_then(|p| p.1.clone())) {
         (false, _) => None,
         (true, Some(c)) => Some(c),
-        (true, None) => Some(calibrate_water(cases, &s.out, s.verbose)?),
+        (true, None) => Some(calibrate_water(cases, &s.out, &drive_override("water"), s.verbose)?),
     };
     let ng = rig.groups.len();
     let ones = vec![1.0; ng];
@@ -497,27 +521,33 @@ pub fn plan(s: &Settings) -> Result<Plan> {
         let (rho, mu, u_mu) = liquid_properties(liquid);
         for model in &s.models {
             let case = case_file(cases, liquid, model);
-            let base = model_overrides(liquid, model);
+            let mut base = vec![drive_override(liquid)];
+            base.extend(model_overrides(liquid, model));
             let sph = model.starts_with("sph");
             let runs = !sph || s.sph == "run";
             let chk = sph.then_some(1.0);
             let id = |role: &str| format!("{liquid}_{model}_{role}");
-            let mk = |role: &str, extra: Vec<String>, spacing: Option<f64>, empty: &str, run: bool, stored: Option<Stored>| {
+            // A stored figure is used only for the same sample: its id, case and
+            // overrides (a sample planned otherwise is run or listed instead).
+            let mk = |role: &str, extra: Vec<String>, spacing: Option<f64>, empty: &str, run: bool| {
                 let mut ov = base.clone();
                 ov.extend(extra);
                 ov.push(quiet.clone());
-                Sample { id: id(role), liquid: liquid.clone(), model: model.clone(), role: role.to_string(), spacing, case: case.clone(), overrides: ov, run, stored, empty: Some(empty.to_string()), checkpoint_every: chk }
+                let sid = id(role);
+                let stored = stored_all
+                    .iter()
+                    .find(|st| sph && st.id == sid && st.overrides == ov && case.file_name() == st.case.file_name())
+                    .map(StoredSample::stored);
+                Sample { id: sid, liquid: liquid.clone(), model: model.clone(), role: role.to_string(), spacing, case: case.clone(), overrides: ov, run, stored, empty: Some(empty.to_string()), checkpoint_every: chk }
             };
             // Resolutions (the nominal among them).
             let (levels, nominal, _) = resolutions(model);
-            let stored = stored_sph(liquid, model);
             for (k, (h, extra)) in levels.iter().enumerate() {
                 let across = (1.0 / h).round() as u32;
-                let st = stored.iter().find(|r| sph && r.0 == across).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: r.4.into() });
                 let role = if k == nominal { "nominal".to_string() } else { format!("res{across}") };
                 // SPH beyond the stored levels is listed (for a cluster) but not run here
                 // unless --sph run: 36 and 48 across are hours each on two cores.
-                samples.push(mk(&role, extra.clone(), Some(*h), "empty_nominal", runs, st));
+                samples.push(mk(&role, extra.clone(), Some(*h), "empty_nominal", runs));
             }
             // The inputs moved one at a time: (role, overrides, its empty tank).
             let mut inputs: Vec<(String, Vec<String>, String)> = Vec::new();
@@ -532,27 +562,31 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             for (tag, o) in variants.iter().skip(1) {
                 inputs.push((tag.clone(), o.clone(), format!("empty_{tag}")));
             }
+            // The drive period moved by its uncertainty (the estimated drive only).
+            if let (Some(d), "estimated") = (drive_of(liquid), s.drive.as_str()) {
+                for (sign, tag) in [(1.0, '+'), (-1.0, '-')] {
+                    inputs.push((format!("drive{tag}"), vec![period_override(d.period_s + sign * d.u_s)], "empty_nominal".into()));
+                }
+            }
             if sph {
                 // The inputs' effects come from the cheap models (docs/validation.md); the
                 // 2D SPH with the friction is spot-checked on a few of them, each listed
                 // (a job for `--write-jobs`, run with `--sph run`) and taken from its stored
                 // run where one exists.
                 if model == "sph" {
-                    let spots = stored_sph_inputs(liquid, model);
                     for (role, extra, empty) in inputs.iter().filter(|i| sph_spot_checked(&i.0)) {
-                        let st = spots.iter().find(|r| r.0 == role).map(|r| Stored { max_deg: [r.1, r.2], rms_deg: [None, r.3], source: r.4.into() });
-                        samples.push(mk(role, extra.clone(), None, empty, runs, st));
+                        samples.push(mk(role, extra.clone(), None, empty, runs));
                     }
                 }
                 continue;
             }
             for (role, extra, empty) in &inputs {
-                samples.push(mk(role, extra.clone(), None, empty, true, None));
+                samples.push(mk(role, extra.clone(), None, empty, true));
             }
             if let Some(c) = &calibration {
                 let f = friction_factor_for(liquid, c.friction_factor);
                 let extra = vec![format!("fluid.tank.fill={}", c.fill_m), format!("structure.params.K_df={}", 0.54 * f), format!("structure.params.B_phi={}", 0.326 * f)];
-                samples.push(mk("calibrated", extra, None, &calibrated_empty(liquid), true, None));
+                samples.push(mk("calibrated", extra, None, &calibrated_empty(liquid), true));
             }
         }
     }
@@ -560,7 +594,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     for smp in &samples {
         crate::case::Case::load_with(&smp.case, &smp.overrides).with_context(|| format!("sample `{}`", smp.id))?;
     }
-    Ok(Plan { liquids: s.liquids.clone(), models: s.models.clone(), rig, calibration, samples, record })
+    Ok(Plan { liquids: s.liquids.clone(), models: s.models.clone(), rig, calibration, samples, record, drive: s.drive.clone(), drives })
 }
 
 fn sample_dir(out: &Path, id: &str) -> PathBuf {
@@ -716,17 +750,44 @@ pub fn run_samples(plan: &Plan, out: &Path, jobs: usize, verbose: bool) -> Resul
 }
 
 /// Reads a sample's outcome from its folder (or its stored figures).
-fn outcome(smp: &Sample, out: &Path, water: &crate::reference::RollHistory) -> Outcome {
-    let dir = sample_dir(out, &smp.id);
+/// The figures of a completed run's folder (its `summary.json` and `timeseries.csv`)
+/// against the measured roll of its liquid: maxima, RMS (water), phase lags.
+pub fn figures_of_run(dir: &Path, liquid: &str, measured: &BTreeMap<String, crate::reference::RollHistory>) -> Option<(StoredFigures, Option<f64>)> {
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).ok()?).ok()?;
+    if s["status"] != "completed" {
+        return None;
+    }
+    let smp = Sample { id: String::new(), liquid: liquid.into(), model: String::new(), role: String::new(), spacing: None, case: PathBuf::new(), overrides: vec![], run: true, stored: None, empty: None, checkpoint_every: None };
+    let o = outcome_in(&smp, dir, measured);
+    let f = StoredFigures { max_0_20: o.max_deg[0], max_0_30: o.max_deg[1], rms_0_20: o.rms_deg[0], rms_0_30: o.rms_deg[1], lag_0_10: o.lag_s[0], lag_10_20: o.lag_s[1], lag_20_30: o.lag_s[2] };
+    Some((f, o.wall_s))
+}
+
+fn outcome(smp: &Sample, out: &Path, measured: &BTreeMap<String, crate::reference::RollHistory>) -> Outcome {
+    outcome_in(smp, &sample_dir(out, &smp.id), measured)
+}
+
+fn outcome_in(smp: &Sample, dir: &Path, measured: &BTreeMap<String, crate::reference::RollHistory>) -> Outcome {
     let summary = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    let mut o = Outcome { id: smp.id.clone(), status: "not_run".into(), max_deg: [None, None], rms_deg: [None, None], wall_s: None, error: None };
+    let mut o = Outcome { id: smp.id.clone(), status: "not_run".into(), max_deg: [None, None], rms_deg: [None, None], lag_s: [None; 3], wall_s: None, error: None };
     match summary {
         Some(s) if s["status"] == "completed" => {
             o.status = "completed".into();
             o.max_deg = [s["max_abs_phi_deg"]["0-20"].as_f64(), s["max_abs_phi_deg"]["0-30"].as_f64()];
             o.wall_s = s["wall_time_s"].as_f64();
+            let c = crate::record::read_columns(&dir.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()]).ok();
+            if let (Some(c), Some(m)) = (&c, measured.get(&smp.liquid)) {
+                let deg: Vec<f64> = c[1].iter().map(|p| p.to_degrees()).collect();
+                let run = crate::reference::upcrossings(&c[0], &deg);
+                let meas = m.upcrossings();
+                let (re, me) = (c[0].last().copied().unwrap_or(f64::NEG_INFINITY), m.t.last().copied().unwrap_or(f64::NEG_INFINITY));
+                for (k, (a, b)) in crate::reference::LAG_WINDOWS.iter().enumerate() {
+                    o.lag_s[k] = crate::reference::phase_lag(&run, re, &meas, me, *a, *b);
+                }
+            }
             if smp.liquid == "water" {
-                if let Ok(c) = crate::record::read_columns(&dir.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()]) {
+                let water = &measured["water"];
+                if let Some(c) = c {
                     let rms = |t_end: f64| {
                         let (mut sum, mut n) = (0.0, 0usize);
                         for (t, p) in c[0].iter().zip(&c[1]) {
@@ -758,6 +819,7 @@ fn outcome(smp: &Sample, out: &Path, water: &crate::reference::RollHistory) -> O
             o.status = "stored".into();
             o.max_deg = st.max_deg;
             o.rms_deg = st.rms_deg;
+            o.lag_s = st.lag_s;
             o.error = None;
         }
     }
@@ -765,7 +827,7 @@ fn outcome(smp: &Sample, out: &Path, water: &crate::reference::RollHistory) -> O
 }
 
 /// The quantities compared.
-pub const QUANTITIES: [&str; 6] = ["max_0_20", "max_0_30", "indicator_0_20", "indicator_0_30", "rms_0_20", "rms_0_30"];
+pub const QUANTITIES: [&str; 9] = ["max_0_20", "max_0_30", "indicator_0_20", "indicator_0_30", "rms_0_20", "rms_0_30", "lag_0_10", "lag_10_20", "lag_20_30"];
 
 fn quantity(q: usize, o: &Outcome, empty: Option<&Outcome>) -> Option<f64> {
     match q {
@@ -774,7 +836,8 @@ fn quantity(q: usize, o: &Outcome, empty: Option<&Outcome>) -> Option<f64> {
             let e = empty?.max_deg[q - 2]?;
             Some(100.0 * (1.0 - o.max_deg[q - 2]? / e))
         }
-        _ => o.rms_deg[q - 4],
+        4 | 5 => o.rms_deg[q - 4],
+        _ => o.lag_s[q - 6],
     }
 }
 
@@ -862,7 +925,8 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     for l in ["oil", "glycerin"] {
         measured.insert(l.to_string(), spec_maximum(l).expect("known"));
     }
-    let outcomes: Vec<Outcome> = plan.samples.iter().map(|s| outcome(s, dir, &water_m)).collect();
+    let rolls = measured_rolls(&plan.record, water_m.clone());
+    let outcomes: Vec<Outcome> = plan.samples.iter().map(|s| outcome(s, dir, &rolls)).collect();
     let by_id: BTreeMap<&str, (&Sample, &Outcome)> = plan.samples.iter().zip(&outcomes).map(|(s, o)| (s.id.as_str(), (s, o))).collect();
     let get = |id: &str, q: usize| -> Option<f64> {
         let (s, o) = by_id.get(id)?;
@@ -875,9 +939,18 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
             let id = |role: &str| format!("{liquid}_{model}_{role}");
             let sph = model.starts_with("sph");
             for q in 0..QUANTITIES.len() {
-                let is_rms = q >= 4;
+                let is_rms = q == 4 || q == 5;
+                let is_lag = q >= 6;
                 if is_rms && liquid != "water" {
                     continue;
+                }
+                // A lag needs the liquid's measured roll over its window (oil's and
+                // glycerin's end at 16 s: their 10-20 and 20-30 s are held back).
+                let lag_window = is_lag.then(|| crate::reference::LAG_WINDOWS[q - 6]);
+                if let Some((_, b)) = lag_window {
+                    if !rolls.get(liquid.as_str()).is_some_and(|m| m.covers(b)) {
+                        continue;
+                    }
                 }
                 let s = get(&id("nominal"), q);
                 // Numerical: the levels that have a value, finest first.
@@ -970,6 +1043,12 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 if let Some((v, _)) = effect("rig fitted", &|m| plain(fitted(m))) {
                     input.insert("rig: document vs fitted (|d|/sqrt 3)".to_string(), v);
                 }
+                if let Some((v, nm)) = effect("drive", &|m| one_input(m, "drive+", "drive-")) {
+                    input.insert("drive period".to_string(), v);
+                    if nm {
+                        not_monotone.push("drive");
+                    }
+                }
                 let s_in = get(&iid(input_model, "nominal"), q);
                 let iid = |role: &str| iid(input_model, role);
                 if let (Some(a), Some(b)) = (get(&iid("drive_raw"), q), s_in) {
@@ -977,6 +1056,11 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 }
                 let d: Option<f64> = if is_rms {
                     None
+                } else if let Some((a, b)) = lag_window {
+                    // The measured crossings define zero lag; their timing carries the
+                    // encoder's step over the roll's slope there.
+                    exp.insert("encoder step over the slope at the measured crossings".to_string(), lag_timing_u(&rolls[liquid.as_str()], a, b, u_enc));
+                    Some(0.0)
                 } else {
                     let m = measured[liquid.as_str()][q % 2];
                     match q {
@@ -1067,6 +1151,44 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     Ok(report)
 }
 
+/// The measured rolls by liquid: water from the record, oil and glycerin from their
+/// 0-16 s record beside it (when it is there).
+fn measured_rolls(record: &Path, water: crate::reference::RollHistory) -> BTreeMap<String, crate::reference::RollHistory> {
+    let mut m = BTreeMap::new();
+    m.insert("water".to_string(), water);
+    let og = record.with_file_name(Path::new(crate::drive::RECORD_OIL_GLYCERIN).file_name().unwrap_or_default());
+    for l in ["oil", "glycerin"] {
+        if let Ok(mut c) = crate::record::read_columns(&og, &["t_s", &format!("roll_{l}_deg")]) {
+            let phi = c.pop().unwrap_or_default();
+            let t = c.pop().unwrap_or_default();
+            m.insert(l.to_string(), crate::reference::RollHistory { t, phi_deg: phi });
+        }
+    }
+    m
+}
+
+/// The standard uncertainty of a mean lag over `[a, b)` from the measured crossings'
+/// timing: the encoder's step `u_enc` [deg] over the roll's slope at each crossing
+/// (over +-10 ms), combined over the crossings as a mean of independent errors.
+fn lag_timing_u(m: &crate::reference::RollHistory, a: f64, b: f64, u_enc: f64) -> f64 {
+    let c: Vec<f64> = m.upcrossings().into_iter().filter(|c| *c >= a && *c < b).collect();
+    if c.is_empty() {
+        return 0.0;
+    }
+    let sq: f64 = c
+        .iter()
+        .map(|&tc| {
+            let slope = match (m.at(tc - 0.01), m.at(tc + 0.01)) {
+                (Some(p0), Some(p1)) => (p1 - p0) / 0.02,
+                _ => f64::NAN,
+            };
+            let u = u_enc / slope.abs();
+            if u.is_finite() { u * u } else { 0.0 }
+        })
+        .sum();
+    sq.sqrt() / c.len() as f64
+}
+
 fn c2(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into())
 }
@@ -1074,6 +1196,16 @@ fn c2(v: Option<f64>) -> String {
 /// The report as Markdown.
 pub fn markdown(r: &Report) -> String {
     let mut s = String::from("# Validation, SPHERIC Test 9 (ASME V&V 20)\n\n");
+    match r.plan.drive.as_str() {
+        "estimated" => {
+            s += "Drive: each liquid's mass motion is the recorded one played at the liquid run's estimated mean period (`slosh drive spheric9`, from the measured roll of 0-16 s; the uncertainty is an input of every model):\n\n| liquid | period [s] | u [s] |\n|---|---|---|\n";
+            for d in &r.plan.drives {
+                s += &format!("| {} | {:.4} | {:.4} |\n", d.liquid, crate::drive::rounded(d.period_s), d.u_s);
+            }
+            s += &format!("\nThe recorded mass motion's own mean period: {:.4} s (the empty run's drive).\n\n", r.plan.drives.first().map_or(f64::NAN, |d| d.record_period_s));
+        }
+        _ => s += "Drive: the mass motion as recorded (the empty run's) for every liquid.\n\n",
+    }
     s += "Standard uncertainties; `E = S - D`; `u_val = sqrt(u_num^2 + u_input^2 + u_D^2)`; within when |E| <= u_val, else a model-form error of at least |E| - u_val. Method: docs/validation.md.\n\n";
     s += "## Verdict\n\n| liquid | model | quantity | S | D | E | u_num | u_input | u_D | u_val | verdict | convergence | calibrated S |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for row in &r.rows {
@@ -1084,8 +1216,10 @@ pub fn markdown(r: &Report) -> String {
                 if !row.note.is_empty() {
                     verdict += &format!(" ({})", row.note);
                 }
+                // Lags in s to the ms, the rest to 0.01.
+                let p = if row.quantity.starts_with("lag") { 3 } else { 2 };
                 s += &format!(
-                    "| {} | {} | {} | {:.2} | {:.2} | {:+.2} | {:.2} | {:.2} | {:.3} | {:.2} | {} | {} | {} |\n",
+                    "| {} | {} | {} | {:.p$} | {:.p$} | {:+.p$} | {:.p$} | {:.p$} | {:.3} | {:.p$} | {} | {} | {} |\n",
                     row.liquid, row.model, row.quantity, c.s, c.d, c.e, c.u_num, c.u_input, c.u_d, c.u_val, verdict, conv, c2(row.calibrated)
                 );
             }
@@ -1102,7 +1236,7 @@ pub fn markdown(r: &Report) -> String {
     if !missing.is_empty() {
         s += &format!("\nNo figures (not run, no stored result): {}.\n", missing.join(", "));
     }
-    s += "\nMaxima and RMS in deg, indicators in % (against each model's own empty tank for S, the measured empty tank for D).\n\n";
+    s += "\nMaxima and RMS in deg, indicators in % (against each model's own empty tank for S, the measured empty tank for D), lags in s (the mean delay of the run's up-crossings behind the measured ones in the window; D = 0; oil's and glycerin's records end at 16 s, so they have the 0-10 s lag only).\n\n";
     s += "## Numerical uncertainty\n\n| liquid | model | quantity | levels (spacing: value), finest first | convergence | observed order | Fs | extrapolated | U (95 %) | method |\n|---|---|---|---|---|---|---|---|---|---|\n";
     for row in &r.rows {
         if let Some(n) = &row.numerical {
@@ -1114,7 +1248,7 @@ pub fn markdown(r: &Report) -> String {
         }
     }
     s += "\n## Input and experimental components (standard uncertainties)\n\n| liquid | model | quantity | source | inputs | experimental |\n|---|---|---|---|---|---|\n";
-    for row in r.rows.iter().filter(|x| x.quantity.starts_with("max") || x.quantity == "rms_0_30") {
+    for row in r.rows.iter().filter(|x| x.quantity.starts_with("max") || x.quantity == "rms_0_30" || x.quantity.starts_with("lag")) {
         let f = |m: &BTreeMap<String, f64>| m.iter().map(|(k, v)| format!("{k}: {v:.3}")).collect::<Vec<_>>().join("; ");
         s += &format!("| {} | {} | {} | {} | {} | {} |\n", row.liquid, row.model, row.quantity, row.input_source, f(&row.input_components), f(&row.experimental_components));
     }
@@ -1153,9 +1287,13 @@ pub fn markdown(r: &Report) -> String {
             s += &format!("| {} | {} |\n", e.source, e.per_cycle_j.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(" | "));
         }
     }
-    s += "\n## Samples\n\n| id | status | max 0-20 | max 0-30 | RMS 0-30 | wall [s] |\n|---|---|---|---|---|---|\n";
+    s += "\n## Samples\n\n| id | status | max 0-20 | max 0-30 | RMS 0-30 | lag 0-10 | lag 10-20 | lag 20-30 | wall [s] |\n|---|---|---|---|---|---|---|---|---|\n";
+    let c3 = |v: Option<f64>| v.map(|x| format!("{x:+.3}")).unwrap_or_else(|| "-".into());
     for o in &r.outcomes {
-        s += &format!("| {} | {} | {} | {} | {} | {} |\n", o.id, o.status, c2(o.max_deg[0]), c2(o.max_deg[1]), c2(o.rms_deg[1]), o.wall_s.map(|w| format!("{w:.1}")).unwrap_or("-".into()));
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            o.id, o.status, c2(o.max_deg[0]), c2(o.max_deg[1]), c2(o.rms_deg[1]), c3(o.lag_s[0]), c3(o.lag_s[1]), c3(o.lag_s[2]), o.wall_s.map(|w| format!("{w:.1}")).unwrap_or("-".into())
+        );
     }
     s
 }
@@ -1210,6 +1348,52 @@ fn plot(path: &Path, r: &Report) -> Result<()> {
     chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.9)).position(SeriesLabelPosition::UpperLeft).draw().map_err(|e| anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
+}
+
+/// The times of a stored sample's fingerprint [s]: its roll over the first 3 s.
+pub const FINGERPRINT_TIMES: [f64; 6] = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+
+/// Stores the completed SPH samples of a merged study `dir` as data in
+/// `cases/data/validation/<drive>/<id>.json` ([`StoredSample`]): the case, the
+/// overrides, the commit (`git describe --always --dirty` where git answers), the run's
+/// `summary.json`, its figures and its roll at [`FINGERPRINT_TIMES`]. Returns the ids.
+pub fn store_samples(dir: &Path, cases: &Path, source: &str) -> Result<Vec<String>> {
+    let pf = dir.join("plan.json");
+    let plan: Plan = serde_json::from_str(&std::fs::read_to_string(&pf).with_context(|| format!("cannot read `{}`", pf.display()))?).map_err(|e| anyhow!("`{}`: {e}", pf.display()))?;
+    let rec = crate::record::read_columns(&plan.record, &["t_s", "roll_water_deg"]).with_context(|| format!("the record `{}`", plan.record.display()))?;
+    let rolls = measured_rolls(&plan.record, crate::reference::RollHistory { t: rec[0].clone(), phi_deg: rec[1].clone() });
+    let commit = Command::new("git").args(["describe", "--always", "--dirty"]).output().ok().filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let folder = cases.join(STORED_DIR).join(&plan.drive);
+    std::fs::create_dir_all(&folder).with_context(|| format!("cannot create `{}`", folder.display()))?;
+    let mut ids = Vec::new();
+    for smp in plan.samples.iter().filter(|s| s.model.starts_with("sph")) {
+        let sd = sample_dir(dir, &smp.id);
+        let Some((figures, _)) = figures_of_run(&sd, &smp.liquid, &rolls) else { continue };
+        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(sd.join("summary.json"))?)?;
+        let c = crate::record::read_columns(&sd.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()])?;
+        let mut fp = Fingerprint { t_s: vec![], phi_rad: vec![] };
+        for t in FINGERPRINT_TIMES {
+            if let Some(i) = c[0].iter().position(|x| (x - t).abs() < 1e-9) {
+                fp.t_s.push(c[0][i]);
+                fp.phi_rad.push(c[1][i]);
+            }
+        }
+        let st = StoredSample {
+            id: smp.id.clone(),
+            drive: plan.drive.clone(),
+            case: PathBuf::from(smp.case.file_name().unwrap_or_default()),
+            overrides: smp.overrides.clone(),
+            commit: commit.clone(),
+            source: source.to_string(),
+            figures,
+            summary: Some(summary),
+            fingerprint: (!fp.t_s.is_empty()).then_some(fp),
+        };
+        let f = folder.join(format!("{}.json", smp.id));
+        std::fs::write(&f, serde_json::to_string_pretty(&st)? + "\n").with_context(|| format!("cannot write `{}`", f.display()))?;
+        ids.push(smp.id.clone());
+    }
+    Ok(ids)
 }
 
 /// The command: plan and run (or write the job array), or merge.

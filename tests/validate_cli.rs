@@ -108,6 +108,7 @@ fn bad_options_are_refused_naming_them() {
     assert_fails_with(&slosh(&["validate", "spheric9", "--liquids", "mud", "--out", o]), &["--liquids", "`mud`"]);
     assert_fails_with(&slosh(&["validate", "spheric9", "--jobs", "0", "--out", o]), &["--jobs 0"]);
     assert_fails_with(&slosh(&["validate", "spheric9", "--sph", "maybe", "--out", o]), &["--sph", "maybe"]);
+    assert_fails_with(&slosh(&["validate", "spheric9", "--drive", "sometimes", "--out", o, "--rig-from", "tests/data/validate_rig.json"]), &["--drive", "sometimes", "estimated"]);
     assert_fails_with(&slosh(&["validate", "spheric10", "--out", o]), &["spheric10"]);
     let missing = tmp.path().join("nothing");
     assert_fails_with(&slosh(&["validate", "spheric9", "--merge", missing.to_str().unwrap()]), &["--merge", "plan.json"]);
@@ -130,7 +131,8 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     // Only the empty tanks run: the SPH figures are the stored ones.
-    let out = slosh(&["validate", "spheric9", "--models", "sph,sph_nofriction,sph3d", "--liquids", "water,oil,glycerin", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
+    // The recorded drive: the figures of docs/results made before the drive was an input.
+    let out = slosh(&["validate", "spheric9", "--drive", "recorded", "--models", "sph,sph_nofriction,sph3d", "--liquids", "water,oil,glycerin", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json(&a.join("validation.json"));
     // A stored SPH run's max |phi| over 0-30 s as validation.md's tables record it, a

@@ -171,6 +171,62 @@ impl Tabulated {
     pub fn time_range(&self) -> (f64, f64) {
         (self.t[0], self.t[self.t.len() - 1])
     }
+
+    /// The mean period of the tabulated motion [s]: the mean interval between the
+    /// up-crossings of `xi` through zero ([`mean_upcrossing_period`]); `None` with
+    /// fewer than two up-crossings.
+    pub fn mean_period(&self) -> Option<f64> {
+        mean_upcrossing_period(&self.t, &self.xi)
+    }
+
+    /// The same motion played at the mean period `period` [s]: time is stretched about
+    /// the first tabulated time by `s = period / T`, `T` the table's own mean period
+    /// ([`Tabulated::mean_period`]), the shape kept, the velocity divided by `s` and the
+    /// acceleration by `s^2`, so that the interpolant is the original one in stretched
+    /// time (exactly: the Hermite slopes `h xi'` do not change).
+    ///
+    /// Errors: `period` not finite and positive, or a table with fewer than two
+    /// up-crossings of `xi` through zero (no period to rescale).
+    pub fn played_at_period(mut self, period: f64) -> Result<Self, StructureError> {
+        check_param("period", period, period > 0.0, "must be positive")?;
+        let own = self.mean_period().ok_or_else(|| {
+            StructureError::InvalidStep("the mass-motion table has fewer than two up-crossings of xi through zero: it has no period to play at another".into())
+        })?;
+        let s = period / own;
+        let t0 = self.t[0];
+        for t in &mut self.t {
+            *t = t0 + (*t - t0) * s;
+        }
+        for v in &mut self.xi_dot {
+            *v /= s;
+        }
+        for a in &mut self.xi_ddot {
+            *a /= s * s;
+        }
+        self.rate /= s;
+        Ok(self)
+    }
+}
+
+/// The times at which `y` crosses zero upwards (from `< 0` to `>= 0`), linearly
+/// interpolated between samples.
+pub fn upcrossings(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = t.len().min(y.len());
+    let mut out = Vec::new();
+    for i in 1..n {
+        let (y0, y1) = (y[i - 1], y[i]);
+        if y0 < 0.0 && y1 >= 0.0 {
+            out.push(t[i - 1] - y0 * (t[i] - t[i - 1]) / (y1 - y0));
+        }
+    }
+    out
+}
+
+/// The mean period of `y(t)`: `(last - first) / (n - 1)` over its `n` up-crossings
+/// through zero ([`upcrossings`]); `None` with fewer than two.
+pub fn mean_upcrossing_period(t: &[f64], y: &[f64]) -> Option<f64> {
+    let c = upcrossings(t, y);
+    (c.len() >= 2).then(|| (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64)
 }
 
 /// Reads named columns of a comma-separated file with a header row as finite numbers.
@@ -309,6 +365,52 @@ mod tests {
                 assert_eq!(tab.interval(q), expect, "t = {q}");
             }
         }
+    }
+
+    #[test]
+    fn a_table_played_at_another_period_is_the_same_motion_in_stretched_time() {
+        // xi = sin(2 pi t / T): played at T' it must be sin(2 pi t / T') with its
+        // derivatives, and its own mean period must be T' (to the interpolation's error).
+        let (tp, tq) = (2.0, 1.9);
+        let w = 2.0 * PI / tp;
+        let t: Vec<f64> = (0..4001).map(|i| i as f64 * 2e-3).collect();
+        let tab = Tabulated::from_columns(
+            t.clone(),
+            t.iter().map(|t| -(w * t).sin()).collect(),
+            t.iter().map(|t| -w * (w * t).cos()).collect(),
+            t.iter().map(|t| w * w * (w * t).sin()).collect(),
+        )
+        .unwrap();
+        assert!((tab.mean_period().unwrap() - tp).abs() < 1e-9);
+        let fast = tab.clone().played_at_period(tq).unwrap();
+        let wq = 2.0 * PI / tq;
+        assert!((fast.mean_period().unwrap() - tq).abs() < 1e-9);
+        assert!((fast.time_range().1 - 8.0 * tq / tp).abs() < 1e-12);
+        for &x in &[0.013, 0.7, 3.333, 7.5] {
+            let m = fast.at(x);
+            assert!((m.xi + (wq * x).sin()).abs() < 1e-9, "xi at {x}");
+            assert!((m.xi_dot + wq * (wq * x).cos()).abs() < 1e-8, "xi' at {x}");
+            assert!((m.xi_ddot - wq * wq * (wq * x).sin()).abs() < 1e-5, "xi'' at {x}");
+        }
+        // Played at its own period it is the same table.
+        let same = tab.clone().played_at_period(tp).unwrap();
+        for &x in &[0.1, 4.567] {
+            assert!((same.at(x).xi - tab.at(x).xi).abs() < 1e-12);
+        }
+        assert!(tab.clone().played_at_period(0.0).is_err());
+        assert!(tab.clone().played_at_period(f64::NAN).is_err());
+        let flat = Tabulated::from_columns(vec![0.0, 1.0], vec![1.0, 1.0], vec![0.0; 2], vec![0.0; 2]).unwrap();
+        let e = flat.played_at_period(1.0).unwrap_err().to_string();
+        assert!(e.contains("up-crossings"), "{e}");
+    }
+
+    #[test]
+    fn upcrossings_are_interpolated_between_samples() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let y = [-1.0, 1.0, -1.0, -0.5, 1.5];
+        assert_eq!(upcrossings(&t, &y), vec![0.5, 3.25]);
+        assert_eq!(mean_upcrossing_period(&t, &y), Some(2.75));
+        assert_eq!(mean_upcrossing_period(&t[..2], &y[..2]), None);
     }
 
     #[test]
