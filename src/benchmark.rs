@@ -112,6 +112,24 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         if let Some(r) = s.get("reference") {
             row["reference"] = r.clone();
         }
+        // Against the case's measured roll: the RMS over 0-30 s only where the record
+        // covers it (oil's and glycerin's end at 16 s), and the phase lags (the run's own
+        // where its summary has them, else from its timeseries).
+        if let Some(cfg) = &case.reference {
+            let h = RollHistory::load(case, cfg)?;
+            if !h.covers(30.0) {
+                row["reference"]["rms_error_deg_0_30"] = serde_json::Value::Null;
+            }
+            let lags = match s["reference"].get("phase_lag_s") {
+                Some(l) if l.is_object() => l.clone(),
+                _ => {
+                    let ts = &results.iter().find(|r| &r.0 == label).expect("this row's run").3;
+                    let deg: Vec<f64> = ts[1].iter().map(|p| p.to_degrees()).collect();
+                    crate::reference::phase_lags_json(&ts[0], &deg, &h)
+                }
+            };
+            row["phase_lag_s"] = lags;
+        }
         rows.push(row);
     }
     let table = serde_json::json!({ "benchmark": "spheric9", "overrides": overrides, "conditions": rows });
@@ -141,7 +159,7 @@ fn fmt(v: &serde_json::Value, scale: f64, digits: usize) -> String {
 /// The benchmark table as Markdown.
 pub fn markdown(table: &serde_json::Value) -> String {
     let mut s = String::from(
-        "| condition | max phi 0-20 [deg] | 0-30 | 0-31.5 | indicator 0-20 | 0-30 | 0-31.5 | document | RMS vs measured 0-30 [deg] | particles | wall [s] | CPU [s] | peak memory [MB] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| condition | max phi 0-20 [deg] | 0-30 | whole run | indicator 0-20 | 0-30 | document | RMS vs measured 0-30 [deg] | lag 0-10 / 10-20 / 20-30 [s] | particles | wall [s] | CPU [s] | peak memory [MB] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in table["conditions"].as_array().into_iter().flatten() {
         let m = &r["max_abs_phi_deg"];
@@ -154,16 +172,16 @@ pub fn markdown(table: &serde_json::Value) -> String {
             fmt(&m["all"], 1.0, 2),
             fmt(&i["0-20"], 100.0, 1),
             fmt(&i["0-30"], 100.0, 1),
-            fmt(&i["all"], 100.0, 1),
             fmt(&r["document_indicator"], 100.0, 0),
             fmt(&r["reference"]["rms_error_deg_0_30"], 1.0, 2),
+            ["0-10", "10-20", "20-30"].map(|w| r["phase_lag_s"][w].as_f64().map_or("-".to_string(), |v| format!("{v:+.3}"))).join(" / "),
             fmt(&r["particles"], 1.0, 0),
             fmt(&r["wall_time_s"], 1.0, 1),
             fmt(&r["cpu_time_s"], 1.0, 1),
             fmt(&r["peak_memory_mb"], 1.0, 1),
         );
     }
-    s += "\nIndicators in percent: 1 - max|phi| (liquid) / max|phi| (empty, simulated), per window.\n";
+    s += "\nIndicators in percent: 1 - max|phi| (liquid) / max|phi| (empty, simulated), per window. Lags: the mean delay of the run's up-crossings behind the measured roll's (oil's and glycerin's records end at 16 s).\n";
     s
 }
 

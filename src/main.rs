@@ -265,6 +265,11 @@ enum Command {
         /// Merge a study's folder (its plan.json and samples/) into the outputs.
         #[arg(long, value_name = "DIR")]
         merge: Option<PathBuf>,
+        /// Run one sample of a written plan (a line of --write-jobs): PLAN is its
+        /// plan.json, ID the sample; a completed sample is kept, an interrupted one
+        /// continued from its checkpoint.
+        #[arg(long, num_args = 2, value_names = ["PLAN", "ID"], conflicts_with_all = ["merge", "write_jobs"])]
+        run_sample: Option<Vec<String>>,
         /// With --merge: store the study's completed SPH samples as data in
         /// cases/data/validation/<drive>/, SOURCE saying where they are recorded.
         #[arg(long, value_name = "SOURCE", requires = "merge")]
@@ -526,9 +531,16 @@ fn real_main() -> Result<bool> {
             println!("outputs in {}", out.display());
             Ok(true)
         }
-        Command::Validate { name, models, liquids, jobs, write_jobs, merge, store, sph, drive, calibrate, rig_from, out, quiet } => {
+        Command::Validate { name, models, liquids, jobs, write_jobs, merge, run_sample, store, sph, drive, calibrate, rig_from, out, quiet } => {
             if name != "spheric9" {
                 anyhow::bail!("unknown benchmark `{name}` (known: spheric9)");
+            }
+            if let Some(rs) = run_sample {
+                let what = validate::run_sample(std::path::Path::new(&rs[0]), &rs[1])?;
+                if !quiet {
+                    eprintln!("validate: sample `{}` {what}", rs[1]);
+                }
+                return Ok(true);
             }
             install_interrupt_handler();
             let t0 = std::time::Instant::now();
@@ -551,7 +563,9 @@ fn real_main() -> Result<bool> {
                 let ids = validate::store_samples(dir, &s.cases, source)?;
                 eprintln!("validate: {} SPH sample(s) stored in {}: {}", ids.len(), s.cases.join(validate::STORED_DIR).display(), ids.join(", "));
             }
-            validate::validate(&s)?;
+            if validate::validate(&s)?.is_none() {
+                return Ok(true);
+            }
             print!("{}", std::fs::read_to_string(out.join("validation.md")).unwrap_or_default().split("\n## Numerical").next().unwrap_or_default());
             println!("wall time {:.1} s; outputs in {}", t0.elapsed().as_secs_f64(), out.display());
             Ok(true)

@@ -27,24 +27,54 @@ pub const LIQUIDS: [&str; 3] = ["water", "oil", "glycerin"];
 /// The models, in order.
 pub const MODELS: [&str; 5] = ["linear", "sw", "sph", "sph_nofriction", "sph3d"];
 
-/// The measured maxima of |phi| over 0-20 and 0-30 s for oil and glycerin, from the
-/// SPEC (the same record as the water's; their time histories are withheld) [deg].
-fn spec_maximum(liquid: &str) -> Option<[f64; 2]> {
-    match liquid {
-        "oil" => Some([10.58, 12.35]),
-        "glycerin" => Some([14.62, 17.19]),
-        _ => None,
-    }
+/// The benchmark's data file, relative to the `cases/` folder: the liquids' properties,
+/// their viscosities' uncertainties and the measured maxima the record does not hold.
+pub const BENCHMARK_DATA: &str = "data/spheric9.json";
+
+/// One liquid of the benchmark's data file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LiquidData {
+    /// Density [kg/m^3].
+    pub density: f64,
+    /// Dynamic viscosity [Pa s].
+    pub dynamic_viscosity: f64,
+    /// The viscosity's relative standard uncertainty.
+    pub viscosity_u_rel: f64,
+    /// The measured max |phi| by window (`0-20`, `0-30`) [deg], where the record holds
+    /// no history to take it from.
+    #[serde(default)]
+    pub measured_max_deg: Option<BTreeMap<String, f64>>,
 }
 
-/// SPEC properties at 19 C and the relative standard uncertainty of the viscosity
-/// assumed here, with its reason (docs/validation.md).
-fn liquid_properties(liquid: &str) -> (f64, f64, f64) {
-    match liquid {
-        // rho, mu, u(mu)/mu
-        "water" => (998.0, 8.94e-4, 0.16),
-        "oil" => (990.0, 0.045, 0.20),
-        _ => (1261.0, 0.934, 0.35),
+/// The benchmark's data file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BenchmarkData {
+    /// Where the figures come from.
+    #[serde(rename = "_source")]
+    pub source: String,
+    /// The liquids by name.
+    pub liquids: BTreeMap<String, LiquidData>,
+}
+
+impl BenchmarkData {
+    /// Reads `cases/data/spheric9.json`.
+    pub fn load(cases: &Path) -> Result<Self> {
+        let f = cases.join(BENCHMARK_DATA);
+        let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read the benchmark data `{}`", f.display()))?;
+        serde_json::from_str(&text).map_err(|e| anyhow!("`{}`: {e}", f.display()))
+    }
+
+    /// A liquid's data; an unknown liquid is an error naming the known ones.
+    pub fn liquid(&self, name: &str) -> Result<&LiquidData> {
+        self.liquids.get(name).ok_or_else(|| anyhow!("the benchmark data has no liquid `{name}` (known: {})", self.liquids.keys().cloned().collect::<Vec<_>>().join(", ")))
+    }
+
+    /// A liquid's measured maxima over 0-20 and 0-30 s from the data file, if it has them.
+    pub fn measured_max(&self, name: &str) -> Option<[f64; 2]> {
+        let m = self.liquids.get(name)?.measured_max_deg.as_ref()?;
+        Some([*m.get("0-20")?, *m.get("0-30")?])
     }
 }
 
@@ -52,8 +82,6 @@ fn liquid_properties(liquid: &str) -> (f64, f64, f64) {
 pub const ENCODER_STEP_DEG: f64 = 0.018;
 /// The fill's standard uncertainty [m]: 92 +- 1 mm (the document's videos say h93).
 pub const FILL_U_M: f64 = 0.001;
-/// The mean period of the mass motion [s] (SPEC), for energy per cycle.
-pub const DRIVE_PERIOD_S: f64 = 1.957;
 
 /// Whether the 2D SPH (with the wall friction, 12 across) is spot-checked on the input of
 /// this role (the cheap models' sample with the same overrides): every input moved one
@@ -428,9 +456,8 @@ fn calibrate_water(cases: &Path, out: &Path, drive: &str, verbose: bool) -> Resu
 
 /// The friction factor for a liquid from the water's: the extra friction scales with
 /// the liquid's weight on the bearings (the same fill, its density).
-pub fn friction_factor_for(liquid: &str, water_factor: f64) -> f64 {
-    let (rho, _, _) = liquid_properties(liquid);
-    1.0 + (water_factor - 1.0) * rho / 998.0
+pub fn friction_factor_for(rho: f64, rho_water: f64, water_factor: f64) -> f64 {
+    1.0 + (water_factor - 1.0) * rho / rho_water
 }
 
 /// Plans a study: the rig from `identify`, the calibration if asked, every sample.
@@ -451,6 +478,11 @@ pub fn plan(s: &Settings) -> Result<Plan> {
         _ => "structure.mass_motion.period=null".to_string(),
     };
     let stored_all = StoredSample::load_all(&s.cases, &s.drive)?;
+    let data = BenchmarkData::load(&s.cases)?;
+    let rho_water = data.liquid("water")?.density;
+    for l in &s.liquids {
+        data.liquid(l)?;
+    }
     std::fs::create_dir_all(&s.out).with_context(|| format!("cannot create `{}`", s.out.display()))?;
     let cases = &s.cases;
     let record = cases.join("data/spheric9_T1-94_A100mm.csv");
@@ -512,13 +544,14 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     let calibrated_empty = |liquid: &str| format!("empty_calibrated_{liquid}");
     if let Some(c) = &calibration {
         for liquid in &s.liquids {
-            let f = friction_factor_for(liquid, c.friction_factor);
+            let f = friction_factor_for(data.liquid(liquid)?.density, rho_water, c.friction_factor);
             let ov = vec![format!("structure.params.K_df={}", 0.54 * f), format!("structure.params.B_phi={}", 0.326 * f), quiet.clone()];
             samples.push(Sample { id: calibrated_empty(liquid), liquid: "empty".into(), model: "empty".into(), role: format!("calibrated_{liquid}"), spacing: None, case: case_file(cases, "", "empty"), overrides: ov, run: true, stored: None, empty: None, checkpoint_every: None });
         }
     }
     for liquid in &s.liquids {
-        let (rho, mu, u_mu) = liquid_properties(liquid);
+        let ld = data.liquid(liquid)?;
+        let (rho, mu, u_mu) = (ld.density, ld.dynamic_viscosity, ld.viscosity_u_rel);
         for model in &s.models {
             let case = case_file(cases, liquid, model);
             let mut base = vec![drive_override(liquid)];
@@ -584,7 +617,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
                 samples.push(mk(role, extra.clone(), None, empty, true));
             }
             if let Some(c) = &calibration {
-                let f = friction_factor_for(liquid, c.friction_factor);
+                let f = friction_factor_for(data.liquid(liquid)?.density, rho_water, c.friction_factor);
                 let extra = vec![format!("fluid.tank.fill={}", c.fill_m), format!("structure.params.K_df={}", 0.54 * f), format!("structure.params.B_phi={}", 0.326 * f)];
                 samples.push(mk("calibrated", extra, None, &calibrated_empty(liquid), true));
             }
@@ -672,15 +705,11 @@ pub fn write_jobs(plan: &Plan, out: &Path, file: &Path) -> Result<usize> {
         let dir = sample_dir(&out, &smp.id);
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create `{}`", dir.display()))?;
         std::fs::write(dir.join("sample.json"), serde_json::to_string_pretty(smp)?)?;
-        let args: Vec<String> = run_args(smp, &out).iter().map(|a| shell_quote(a)).collect();
-        // A task that is run again (a resubmitted or requeued job) keeps a completed run
-        // and continues an interrupted one from its checkpoint instead of starting over.
-        let d = shell_quote(&dir.display().to_string());
-        let x = format!("\"${{SLOSH:-{}}}\"", exe.display());
-        text += &format!(
-            "if grep -qs '\"status\": \"completed\"' {d}/summary.json; then :; elif [ -d {d}/checkpoint ]; then {x} run --resume {d} --quiet; else {x} {}; fi\n",
-            args.join(" ")
-        );
+        // A plain command, no JSON and no shell syntax on the line: `--run-sample` keeps
+        // a completed run and continues an interrupted one from its checkpoint, so a task
+        // run again (a resubmitted or requeued job) does not start over.
+        let plan_file = out.join("plan.json");
+        text += &format!("{} validate spheric9 --run-sample {} {}\n", shell_quote(&exe.display().to_string()), shell_quote(&plan_file.display().to_string()), shell_quote(&smp.id));
         n += 1;
     }
     std::fs::write(file, &text).with_context(|| format!("cannot write `{}`", file.display()))?;
@@ -692,6 +721,33 @@ pub fn write_jobs(plan: &Plan, out: &Path, file: &Path) -> Result<usize> {
     let sb = PathBuf::from(format!("{}.sbatch", file.display()));
     std::fs::write(&sb, sbatch).with_context(|| format!("cannot write `{}`", sb.display()))?;
     Ok(n)
+}
+
+/// Runs one sample of a written plan (a line of `--write-jobs`): kept when it completed
+/// with the same spec, continued from its checkpoint when one is there, else run.
+/// Returns what it did (`kept`, `resumed`, `ran`).
+pub fn run_sample(plan_file: &Path, id: &str) -> Result<&'static str> {
+    let text = std::fs::read_to_string(plan_file).with_context(|| format!("--run-sample: cannot read the plan `{}`", plan_file.display()))?;
+    let plan: Plan = serde_json::from_str(&text).map_err(|e| anyhow!("--run-sample: `{}`: {e}", plan_file.display()))?;
+    let smp = plan.samples.iter().find(|s| s.id == id).ok_or_else(|| anyhow!("--run-sample: the plan `{}` has no sample `{id}`", plan_file.display()))?;
+    let out = plan_file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let dir = sample_dir(&out, id);
+    if already_done(smp, &dir) {
+        return Ok("kept");
+    }
+    let exe = std::env::current_exe().context("the program's own path")?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create `{}`", dir.display()))?;
+    let (args, what) = if dir.join("checkpoint").is_dir() {
+        (vec!["run".to_string(), "--resume".into(), dir.display().to_string(), "--quiet".into()], "resumed")
+    } else {
+        std::fs::write(dir.join("sample.json"), serde_json::to_string_pretty(smp)?)?;
+        (run_args(smp, &out), "ran")
+    };
+    let st = Command::new(&exe).args(&args).status().with_context(|| format!("cannot start `{}` for sample `{id}`", exe.display()))?;
+    if !st.success() {
+        bail!("sample `{id}` failed ({st}); its folder: `{}`", dir.display());
+    }
+    Ok(what)
 }
 
 /// Runs the plan's runnable samples, `jobs` at a time, each as a `slosh run` child
@@ -879,8 +935,8 @@ pub struct EnergyRow {
     pub per_cycle_j: Vec<f64>,
 }
 
-fn energy(case_file: &Path, dir: Option<&Path>, label: &str) -> Result<EnergyRow> {
-    let case = crate::case::Case::load_with(case_file, &[])?;
+fn energy(case_file: &Path, overrides: &[String], dir: Option<&Path>, label: &str) -> Result<EnergyRow> {
+    let case = crate::case::Case::load_with(case_file, overrides)?;
     let (params, motion) = crate::analyse::roll_model(&case)?;
     let series = match dir {
         Some(d) => crate::analyse::run_series(d)?,
@@ -888,10 +944,19 @@ fn energy(case_file: &Path, dir: Option<&Path>, label: &str) -> Result<EnergyRow
     };
     let w = crate::analyse::windows(&series, &params, motion.as_ref(), 4.0);
     let w: Vec<_> = w.into_iter().filter(|r| r.t_end <= 30.0 + 0.1).collect();
+    // Per cycle of the run's own drive: the mass motion's mean period as played.
+    let period = match &case.structure {
+        crate::case::StructureConfig::SphericRoll { mass_motion: crate::case::MassMotionConfig::Table { file, columns, period, .. }, .. } => {
+            crate::build::mass_table(&case, file, columns.as_ref(), *period)?.mean_period()
+        }
+        crate::case::StructureConfig::SphericRoll { mass_motion: crate::case::MassMotionConfig::Sinusoid { period, .. }, .. } => Some(*period),
+        _ => None,
+    }
+    .ok_or_else(|| anyhow!("`{}`: its mass motion has no period", case_file.display()))?;
     Ok(EnergyRow {
         source: label.to_string(),
         windows: w.iter().map(|r| (r.t_start, r.t_end)).collect(),
-        per_cycle_j: w.iter().map(|r| -r.work_liquid_j * DRIVE_PERIOD_S / (r.t_end - r.t_start)).collect(),
+        per_cycle_j: w.iter().map(|r| -r.work_liquid_j * period / (r.t_end - r.t_start)).collect(),
     })
 }
 
@@ -922,8 +987,13 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     let mut measured = BTreeMap::new();
     measured.insert("empty".to_string(), [empty_m.max_abs(20.0), empty_m.max_abs(30.0)]);
     measured.insert("water".to_string(), [water_m.max_abs(20.0), water_m.max_abs(30.0)]);
-    for l in ["oil", "glycerin"] {
-        measured.insert(l.to_string(), spec_maximum(l).expect("known"));
+    let cases_dir = plan.record.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
+    let data = BenchmarkData::load(&cases_dir)?;
+    for l in &plan.liquids {
+        if l != "water" {
+            let m = data.measured_max(l).ok_or_else(|| anyhow!("`{}`: no measured maxima for `{l}`", cases_dir.join(BENCHMARK_DATA).display()))?;
+            measured.insert(l.to_string(), m);
+        }
     }
     let rolls = measured_rolls(&plan.record, water_m.clone());
     let outcomes: Vec<Outcome> = plan.samples.iter().map(|s| outcome(s, dir, &rolls)).collect();
@@ -1130,15 +1200,19 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     }
     // Energy per cycle: the measured water roll read back, and each run model's nominal.
     let mut energy_rows = Vec::new();
-    let cases_dir = plan.record.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
     if plan.liquids.iter().any(|l| l == "water") {
-        if let Ok(e) = energy(&cases_dir.join("spheric9_water_sw.json"), None, "measured water roll, read back") {
+        // Read back through the roll model with the water run's drive of this study.
+        let drive = match (plan.drive.as_str(), plan.drives.iter().find(|d| d.liquid == "water")) {
+            ("estimated", Some(d)) => format!("structure.mass_motion.period={}", crate::drive::rounded(d.period_s)),
+            _ => "structure.mass_motion.period=null".to_string(),
+        };
+        if let Ok(e) = energy(&cases_dir.join("spheric9_water_sw.json"), &[drive], None, "measured water roll, read back") {
             energy_rows.push(e);
         }
     }
     for (smp, o) in plan.samples.iter().zip(&outcomes) {
         if smp.role == "nominal" && smp.liquid != "empty" && o.status == "completed" {
-            if let Ok(e) = energy(&smp.case, Some(&sample_dir(dir, &smp.id)), &format!("{} {}", smp.liquid, smp.model)) {
+            if let Ok(e) = energy(&smp.case, &smp.overrides, Some(&sample_dir(dir, &smp.id)), &format!("{} {}", smp.liquid, smp.model)) {
                 energy_rows.push(e);
             }
         }
@@ -1275,7 +1349,7 @@ pub fn markdown(r: &Report) -> String {
         }
     }
     if !r.energy.is_empty() {
-        s += "\n## Energy the liquid takes per drive cycle (1.957 s), 4 s windows [J]\n\n| source |";
+        s += "\n## Energy the liquid takes per drive cycle (each run's own drive period), 4 s windows [J]\n\n| source |";
         let w = &r.energy[0].windows;
         for (a, b) in w {
             s += &format!(" {a:.0}-{b:.0} s |");
@@ -1350,8 +1424,8 @@ fn plot(path: &Path, r: &Report) -> Result<()> {
     Ok(())
 }
 
-/// The times of a stored sample's fingerprint [s]: its roll over the first 3 s.
-pub const FINGERPRINT_TIMES: [f64; 6] = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+/// The times of a stored sample's fingerprint [s]: its roll over the first second (the test re-runs it).
+pub const FINGERPRINT_TIMES: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 
 /// Stores the completed SPH samples of a merged study `dir` as data in
 /// `cases/data/validation/<drive>/<id>.json` ([`StoredSample`]): the case, the
@@ -1397,23 +1471,25 @@ pub fn store_samples(dir: &Path, cases: &Path, source: &str) -> Result<Vec<Strin
 }
 
 /// The command: plan and run (or write the job array), or merge.
-pub fn validate(s: &Settings) -> Result<Report> {
+/// Returns the merged report, or `None` when a job array was written (nothing is merged
+/// before `--merge`).
+pub fn validate(s: &Settings) -> Result<Option<Report>> {
     if s.jobs == 0 {
         bail!("--jobs 0: give at least one parallel process");
     }
     if let Some(dir) = &s.merge {
-        return merge(dir, &s.out);
+        return merge(dir, &s.out).map(Some);
     }
     let plan = plan(s)?;
     if let Some(file) = &s.write_jobs {
         let n = write_jobs(&plan, &s.out, file)?;
         eprintln!("validate: {n} jobs written to `{}` (and `{}.sbatch`); run them, then `slosh validate spheric9 --merge {}`", file.display(), file.display(), s.out.display());
-        return merge(&s.out, &s.out);
+        return Ok(None);
     }
     let failed = run_samples(&plan, &s.out, s.jobs, s.verbose)?;
     let report = merge(&s.out, &s.out)?;
     if !failed.is_empty() {
         bail!("{} sample(s) failed ({}); the others' figures are in `{}`", failed.len(), failed.join(", "), s.out.display());
     }
-    Ok(report)
+    Ok(Some(report))
 }

@@ -80,16 +80,28 @@ fn linear_water_study_and_its_job_array_round_trip() {
     assert_eq!(lines.len(), n_run);
     let sbatch = std::fs::read_to_string(format!("{}.sbatch", jobs.display())).unwrap();
     assert!(sbatch.contains(&format!("--array=1-{n_run}")), "{sbatch}");
-    // Before the jobs ran, the merged study has no figures.
-    assert!(row(&json(&b.join("validation.json")), "water", "linear", "max_0_30")["comparison"].is_null());
-    for line in &lines {
-        let st = std::process::Command::new("sh").arg("-c").arg(line).env("SLOSH", env!("CARGO_BIN_EXE_slosh")).output().unwrap();
+    // Before the jobs ran, nothing is merged: no verdict, no plot.
+    for f in ["validation.json", "validation.md", "validation.png"] {
+        assert!(!b.join(f).exists(), "{f} written before --merge");
+    }
+    // Each line is a plain command: no JSON, quotes or shell syntax, so a shell, `xargs -d
+    // '\n'`, GNU parallel and Slurm run it unchanged. Half run through a shell, half
+    // split on blanks and run with no shell at all.
+    for (k, line) in lines.iter().enumerate() {
+        assert!(!line.contains(['{', '"', '\'', '$', ';', '|', '&']), "{line}");
+        assert!(line.contains(" validate spheric9 --run-sample "), "{line}");
+        let st = if k % 2 == 0 {
+            std::process::Command::new("sh").arg("-c").arg(line).output().unwrap()
+        } else {
+            let w: Vec<&str> = line.split_whitespace().collect();
+            std::process::Command::new(w[0]).args(&w[1..]).output().unwrap()
+        };
         assert!(st.status.success(), "{line}: {}", String::from_utf8_lossy(&st.stderr));
     }
     // A task run again (a requeued job) keeps its completed run.
     let first = b.join("samples/empty_nominal/summary.json");
     let stamp = std::fs::metadata(&first).unwrap().modified().unwrap();
-    let again = std::process::Command::new("sh").arg("-c").arg(&lines[0]).env("SLOSH", env!("CARGO_BIN_EXE_slosh")).output().unwrap();
+    let again = std::process::Command::new("sh").arg("-c").arg(&lines[0]).output().unwrap();
     assert!(again.status.success());
     assert_eq!(std::fs::metadata(&first).unwrap().modified().unwrap(), stamp, "a completed sample was run again");
     let out = slosh(&["validate", "spheric9", "--quiet", "--merge", b.to_str().unwrap()]);
@@ -338,4 +350,136 @@ fn sph_rows_take_an_input_from_their_own_spot_check_where_one_is_stored() {
     assert!(smp("water_sph3d_nominal")["overrides"].as_array().unwrap().iter().all(|o| !o.as_str().unwrap().contains("wall_reach")), "the 3d preset keeps every wall");
     let o = v["outcomes"].as_array().unwrap();
     assert!(o.iter().filter(|x| x["id"].as_str().unwrap().starts_with("water_sph")).all(|x| x["status"] == "stored" || x["status"] == "not_run"));
+}
+
+/// Up-crossings of `y` through zero, interpolated, written here without the program's
+/// hysteresis (the measured rolls have no noise crossings in the windows used).
+fn crossings(t: &[f64], y: &[f64]) -> Vec<f64> {
+    (1..t.len()).filter(|&i| y[i - 1] < 0.0 && y[i] >= 0.0).map(|i| t[i - 1] - y[i - 1] * (t[i] - t[i - 1]) / (y[i] - y[i - 1])).collect()
+}
+
+fn period_in(c: &[f64], a: f64, b: f64) -> f64 {
+    let c: Vec<f64> = c.iter().copied().filter(|x| *x >= a && *x <= b).collect();
+    (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
+}
+
+#[test]
+fn each_liquid_case_drives_at_the_period_its_0_16_s_roll_gives() {
+    // The estimator re-derived from the records: the mass motion's mean period scaled by
+    // the liquid roll's period over the empty roll's, 4-16 s; nothing after 16 s read.
+    let rec = common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "xi_m", "roll_empty_deg", "roll_water_deg"]);
+    let og = common::columns(&root().join("cases/data/spheric9_oil_glycerin_0-16s.csv"), &["t_s", "roll_oil_deg", "roll_glycerin_deg"]);
+    assert!(*og[0].last().unwrap() <= 16.0 + 1e-9, "the oil and glycerin records stop at 16 s (the rest is held back)");
+    let xi = crossings(&rec[0], &rec[1]);
+    let t_rec = (xi[xi.len() - 1] - xi[0]) / (xi.len() - 1) as f64;
+    assert!((t_rec - 1.957).abs() < 0.001, "the SPEC's 1.957 s: {t_rec}");
+    let cut = |t: &[f64], y: &[f64]| {
+        let n = t.partition_point(|x| *x <= 16.0);
+        crossings(&t[..n], &y[..n])
+    };
+    let empty = period_in(&cut(&rec[0], &rec[2]), 4.0, 16.0);
+    let out = slosh(&["drive", "spheric9", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let est: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (k, (liquid, t, y)) in [("water", &rec[0], &rec[3]), ("oil", &og[0], &og[1]), ("glycerin", &og[0], &og[2])].into_iter().enumerate() {
+        let want = t_rec * period_in(&cut(t, y), 4.0, 16.0) / empty;
+        let e = &est[k];
+        assert_eq!(e["liquid"], liquid);
+        let p = e["period_s"].as_f64().unwrap();
+        assert!((p - want).abs() < 1e-6, "{liquid}: {p} vs {want}");
+        // Faster than the recorded drive, as the SPEC finds from the 16-31 s rolls.
+        assert!(p < t_rec - 0.01 && p > 1.92, "{liquid}: {p}");
+        let u = e["u_s"].as_f64().unwrap();
+        assert!(u > 0.001 && u < 0.01, "{liquid}: u {u}");
+        // Every shipped case of the liquid carries the estimate, rounded to 0.1 ms.
+        for case in [format!("spheric9_{liquid}.json"), format!("spheric9_{liquid}_sw.json")] {
+            let c = json(&root().join("cases").join(&case));
+            let cp = c["structure"]["mass_motion"]["period"].as_f64().unwrap_or_else(|| panic!("{case}: no period"));
+            assert!((cp - p).abs() < 0.5e-4 + 1e-12, "{case}: {cp} vs the estimate {p}");
+        }
+    }
+    let c = json(&root().join("cases/spheric9_empty.json"));
+    assert!(c["structure"]["mass_motion"]["period"].is_null(), "the empty tank keeps the recorded drive");
+}
+
+#[test]
+fn phase_lags_match_the_spec_at_the_recorded_drive_and_the_drift_goes_at_the_estimated_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |name: &str, set: &[&str]| {
+        let dir = tmp.path().join(name);
+        let mut a = vec!["run", "cases/spheric9_water_sw.json", "--quiet", "--out", dir.to_str().unwrap(), "--set", "output.plot=false"];
+        for s in set {
+            a.extend(["--set", s]);
+        }
+        let out = slosh(&a);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        json(&dir.join("summary.json"))["reference"]["phase_lag_s"].clone()
+    };
+    // The SPEC's table (the shallow water, recorded drive): +0.040, +0.104, +0.165 s.
+    let rec = run("recorded", &["structure.mass_motion.period=null"]);
+    for (w, want) in [("0-10", 0.040), ("10-20", 0.104), ("20-30", 0.165)] {
+        let lag = rec[w].as_f64().unwrap();
+        assert!((lag - want).abs() < 0.004, "recorded drive {w}: {lag} vs the SPEC's {want}");
+    }
+    // At the estimated drive the lag no longer grows: each window within 0.05 s.
+    let est = run("estimated", &[]);
+    for w in ["0-10", "10-20", "20-30"] {
+        let lag = est[w].as_f64().unwrap();
+        assert!(lag.abs() < 0.05, "estimated drive {w}: {lag}");
+    }
+    assert!(est["20-30"].as_f64().unwrap().abs() < 0.25 * rec["20-30"].as_f64().unwrap());
+}
+
+#[test]
+fn a_table_played_too_fast_for_the_run_or_at_a_bad_period_is_refused_naming_it() {
+    assert_fails_with(&slosh(&["check", "cases/spheric9_water_sw.json", "--set", "end_time=31.5"]), &["structure.mass_motion", "played at `structure.mass_motion.period`", "beyond_end"]);
+    assert_fails_with(&slosh(&["check", "cases/spheric9_water_sw.json", "--set", "structure.mass_motion.period=-1"]), &["structure.mass_motion.period", "must be positive"]);
+    // Held at its end, the stretched table runs past its end.
+    let out = slosh(&["check", "cases/spheric9_water_sw.json", "--set", "end_time=31.5", "--set", "structure.mass_motion.beyond_end=\"hold\""]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn stored_samples_are_data_and_the_cheapest_reruns_to_its_stored_numbers() {
+    let cases = root().join("cases");
+    let mut with_print = Vec::new();
+    for drive in ["recorded", "estimated"] {
+        let all = slosh::validate::StoredSample::load_all(&cases, drive).unwrap();
+        assert!(!all.is_empty(), "no stored samples for the {drive} drive");
+        for s in &all {
+            // Each one's case loads with its overrides, and it holds figures.
+            slosh::case::Case::load_with(&cases.join(&s.case), &s.overrides).unwrap_or_else(|e| panic!("{}: {e:#}", s.id));
+            assert!(s.figures.max_0_20.is_some() || s.figures.max_0_30.is_some(), "{}: no figures", s.id);
+            if let Some(sum) = &s.summary {
+                // The figures are the run's own.
+                for (w, f) in [("0-20", s.figures.max_0_20), ("0-30", s.figures.max_0_30)] {
+                    assert_eq!(sum["max_abs_phi_deg"][w].as_f64(), f, "{}: {w}", s.id);
+                }
+            }
+            if s.fingerprint.is_some() {
+                with_print.push(s.clone());
+            }
+        }
+    }
+    // The cheapest stored run with a fingerprint (fewest fluid particles), re-run for its
+    // first seconds: the solver must still give its numbers, or its figures are stale.
+    let particles = |s: &slosh::validate::StoredSample| s.summary.as_ref().and_then(|v| v["fluid"]["particles"].as_u64().or(v["fluid"]["fluid_particles"].as_u64())).unwrap_or(u64::MAX);
+    let s = with_print.iter().min_by_key(|s| particles(s)).expect("a stored sample with a fingerprint");
+    let fp = s.fingerprint.as_ref().unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rerun");
+    let case = cases.join(&s.case);
+    let end = format!("end_time={}", fp.t_s.last().unwrap());
+    let mut a = vec!["run", case.to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap()];
+    for o in &s.overrides {
+        a.extend(["--set", o.as_str()]);
+    }
+    a.extend(["--set", end.as_str()]);
+    let out = slosh(&a);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c = common::columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"]);
+    for (t, phi) in fp.t_s.iter().zip(&fp.phi_rad) {
+        let i = c[0].iter().position(|x| (x - t).abs() < 1e-9).unwrap_or_else(|| panic!("{}: no row at {t}", s.id));
+        assert!((c[1][i] - phi).abs() <= 1e-12 * phi.abs().max(1e-3), "{}: phi at {t} s is {} where the stored run has {phi}", s.id, c[1][i]);
+    }
 }
