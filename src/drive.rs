@@ -57,7 +57,7 @@ pub struct DriveEstimate {
 
 /// The period the record's file name states, `T1-94` for 1.94 s, if it has one.
 pub fn named_period(file: &Path) -> Option<f64> {
-    let name = file.file_name()?.to_str()?;
+    let name = file.file_stem()?.to_str()?;
     let i = name.find("_T")? + 2;
     let rest = &name[i..];
     let end = rest.find('_').unwrap_or(rest.len());

@@ -996,6 +996,10 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
         }
     }
     let rolls = measured_rolls(&plan.record, water_m.clone());
+    // The recorded drive's stored figures, for the levels a study at the estimated drive
+    // has not run.
+    let recorded_all = if plan.drive == "estimated" { StoredSample::load_all(&cases_dir, "recorded").unwrap_or_default() } else { Vec::new() };
+    let recorded: BTreeMap<&str, &StoredFigures> = recorded_all.iter().map(|s| (s.id.as_str(), &s.figures)).collect();
     let outcomes: Vec<Outcome> = plan.samples.iter().map(|s| outcome(s, dir, &rolls)).collect();
     let by_id: BTreeMap<&str, (&Sample, &Outcome)> = plan.samples.iter().zip(&outcomes).map(|(s, o)| (s.id.as_str(), (s, o))).collect();
     let get = |id: &str, q: usize| -> Option<f64> {
@@ -1046,12 +1050,49 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 // One resolution only (the SPH without the wall friction): its u_num is
                 // taken from the same liquid's SPH with it, which differs only by the
                 // friction term, and the row says so.
-                let borrowed = if numerical.is_none() && model == "sph_nofriction" {
-                    rows.iter().find(|r: &&Row| &r.liquid == liquid && r.model == "sph" && r.quantity == QUANTITIES[q]).and_then(|r| r.numerical.clone())
+                // At the estimated drive with fewer than two levels run: the same model's
+                // levels at the recorded drive (stored), whose spacing differs by nothing and
+                // whose drive by 0.6-1.2 % of the period; the row says so.
+                let from_recorded = if numerical.is_none() && sph && plan.drive == "estimated" {
+                    let lv: Vec<(usize, Level)> = levels
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(k, (h, _))| {
+                            let role = if k == nominal { "nominal".to_string() } else { format!("res{}", (1.0 / h).round() as u32) };
+                            let f = recorded.get(id(&role).as_str())?;
+                            let v = match q {
+                                0 => f.max_0_20,
+                                1 => f.max_0_30,
+                                2 | 3 => {
+                                    let e = get("empty_nominal", q - 2)?;
+                                    let m = if q == 2 { f.max_0_20 } else { f.max_0_30 }?;
+                                    Some(100.0 * (1.0 - m / e))
+                                }
+                                4 => f.rms_0_20,
+                                5 => f.rms_0_30,
+                                _ => None,
+                            }?;
+                            Some((k, Level { h: *h, value: v }))
+                        })
+                        .collect();
+                    let fine: Vec<Level> = lv.iter().take(3).map(|p| p.1).collect();
+                    match lv.iter().position(|(k, _)| *k == nominal) {
+                        Some(np) if np < fine.len() && fine.len() >= 2 => vv::numerical_uncertainty(&fine, np, p_formal).ok(),
+                        Some(np) if fine.len() >= 2 => vv::numerical_uncertainty_of_coarser(&fine, lv[np].1, p_formal).ok(),
+                        _ => None,
+                    }
                 } else {
                     None
                 };
-                if borrowed.is_some() {
+                if from_recorded.is_some() {
+                    note += "u_num from the same model's levels at the recorded drive (stored); ";
+                }
+                let borrowed = if numerical.is_none() && from_recorded.is_none() && model == "sph_nofriction" {
+                    rows.iter().find(|r: &&Row| &r.liquid == liquid && r.model == "sph" && r.quantity == QUANTITIES[q]).and_then(|r| r.numerical.clone())
+                } else {
+                    from_recorded
+                };
+                if borrowed.is_some() && model == "sph_nofriction" && !note.contains("recorded drive") {
                     note += "u_num borrowed from the sph row (one resolution run); ";
                 }
                 let u_num_used = numerical.as_ref().or(borrowed.as_ref()).map(|n| n.standard);
@@ -1188,7 +1229,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                     quantity: QUANTITIES[q].to_string(),
                     comparison,
                     s,
-                    numerical,
+                    numerical: numerical.or(borrowed),
                     input_components: input,
                     input_source,
                     experimental_components: exp,

@@ -14,9 +14,11 @@ fn coupled_sw_case(liquid: &str, end_time: f64) -> serde_json::Value {
     let mut v: serde_json::Value = serde_json::from_str(&case).unwrap();
     let record = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
     v["end_time"] = serde_json::json!(end_time);
-    v["structure"]["mass_motion"]["file"] = record.clone();
-    if v.get("reference").is_some() {
-        v["reference"]["file"] = record;
+    v["structure"]["mass_motion"]["file"] = record;
+    // The recorded drive: the SPEC's independent shallow-water figures were made with it.
+    v["structure"]["mass_motion"]["period"] = serde_json::Value::Null;
+    if let Some(f) = v.get("reference").and_then(|r| r["file"].as_str()).map(str::to_string) {
+        v["reference"]["file"] = serde_json::json!(root().join("cases").join(f));
     }
     v["output"]["plot"] = serde_json::json!(false);
     v
