@@ -147,7 +147,8 @@ pub fn export_liquid(case_path: &Path, overrides: &[String], lib: Option<&Path>,
             }
         )
     })?;
-    let description = slosh_liquid_fmu::description(&spec).map_err(|e| anyhow::anyhow!("fmu export --slot fluid: {}: {e}", case_path.display()))?;
+    let experiment = (case.start_time, case.end_time, case.coupling.dt);
+    let description = slosh_liquid_fmu::description(&spec, experiment).map_err(|e| anyhow::anyhow!("fmu export --slot fluid: {}: {e}", case_path.display()))?;
     let bytes = spec.encode()?;
     let lib = match lib {
         Some(l) => l.to_path_buf(),

@@ -182,6 +182,50 @@ fn a_liquid_fmu_fills_the_fluid_slot() {
     assert_fails_with(&none, &["--slot fluid", "CASE.json"]);
 }
 
+/// FMI conformance of the liquid FMUs, seen by fmpy's FMI 2.0 and 3.0 slaves
+/// (`fmpy_check.py conformance`): the default experiment is the case's (start 0, stop
+/// 31 s, step 2 ms, not 1 s at 1 ms); a step up to a defined stopTime is OK, one past
+/// it an error that says so (the FMUs stepped to 0.012 s after stopTime = 0.01 with OK);
+/// a serialised state with one byte flipped is refused naming its checksum (it was
+/// taken, and the moment became garbage); a NaN input derivative names `phi` (it said
+/// "variable 0"); a call with another FMU's instance, and one with a freed instance,
+/// is an error (FMI 2.0 crashed, FMI 3.0 corrupted the heap); a failing call logs its
+/// failure and no OK before it.
+#[test]
+fn the_liquid_fmus_refuse_misuse_with_errors() {
+    let dir = scratch("conformance");
+    let case = root().join("cases/spheric9_water_linear.json");
+    let (v2, v3) = export_liquid(&case, &dir.join("fmu"), &[]);
+    for (fmu, other) in [(&v2, exported_fmu()), (&v3, exported_fmu3())] {
+        let r: serde_json::Value = serde_json::from_str(&fmpy(&["conformance", fmu.to_str().unwrap(), other.to_str().unwrap()])).unwrap();
+        println!("{}: {r:#}", fmu.display());
+        let msgs = |k: &str| r[k]["messages"].as_array().unwrap().iter().map(|m| m.as_str().unwrap().to_string()).collect::<Vec<_>>();
+        let status = |k: &str| r[k]["status"].as_str().unwrap().to_string();
+        assert_eq!(r["default_experiment"], serde_json::json!([0.0, 31.0, 0.002]), "{}", fmu.display());
+        assert_eq!(r["steps_to_stop"], serde_json::json!(["ok", "ok", "ok", "ok", "ok"]));
+        assert_eq!(r["ok_logged_by_a_step"], true, "the calls are not logged, so the check below would be empty");
+        assert_eq!(status("past_stop"), "error");
+        let past = msgs("past_stop");
+        assert!(past.iter().any(|m| m.starts_with("[ERROR]") && m.contains("past the stopTime = 0.01")), "{past:?}");
+        assert!(!past.iter().any(|m| m.starts_with("[OK]")), "a failing call logged OK: {past:?}");
+        assert!(r["q_at_stop"].as_f64().unwrap().abs() < 1e3);
+        assert_eq!(status("intact_state"), "ok");
+        assert_eq!(status("flipped_state"), "error", "a state with a flipped byte was accepted: {r:#}");
+        let flipped = msgs("flipped_state");
+        assert!(flipped.iter().any(|m| m.starts_with("[ERROR]") && m.contains("checksum does not match")), "{flipped:?}");
+        assert_eq!(r["q_after_flipped"].as_f64().unwrap().to_bits(), r["q_at_stop"].as_f64().unwrap().to_bits(), "the refused state changed the FMU");
+        if r["fmi"] == "2.0" {
+            assert_eq!(status("nan_derivative"), "error");
+            let nan = msgs("nan_derivative");
+            assert!(nan.iter().any(|m| m.starts_with("[ERROR]") && m.contains("derivative of phi = NaN")), "{nan:?}");
+        }
+        for k in ["foreign_instance", "freed_instance", "freed_get"] {
+            assert_eq!(status(k), "error", "{k}: {r:#}");
+        }
+        assert_eq!(r["survived"], true);
+    }
+}
+
 fn assert_fails_with(out: &std::process::Output, needles: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "expected failure, got success; stderr: {err}");

@@ -45,8 +45,9 @@ pub struct Description {
     pub variables: Vec<RealVariable>,
     /// Whether the inputs may vary linearly over a step (FMI 2.0 input derivatives).
     pub can_interpolate_inputs: bool,
-    /// The default experiment's stop time and step \[s\].
-    pub default_experiment: (f64, f64),
+    /// The default experiment's start time, stop time and step \[s\] (for a liquid FMU
+    /// exported from a case: the case's `start_time`, `end_time` and `coupling.dt`).
+    pub default_experiment: (f64, f64, f64),
 }
 
 /// The FMI 3.0 value reference of `time` in the FMUs written here.
@@ -139,7 +140,8 @@ pub fn model_description_fmi2(d: &Description, version: &str) -> String {
         let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(desc));
     }
     let _ = writeln!(x, "  </LogCategories>");
-    let _ = writeln!(x, r#"  <DefaultExperiment startTime="0" stopTime="{:?}" stepSize="{:?}"/>"#, d.default_experiment.0, d.default_experiment.1);
+    let (start, stop, step) = d.default_experiment;
+    let _ = writeln!(x, r#"  <DefaultExperiment startTime="{start:?}" stopTime="{stop:?}" stepSize="{step:?}"/>"#);
     let _ = writeln!(x, "  <ModelVariables>");
     for (i, v) in d.variables.iter().enumerate() {
         let (variability, initial) = variability_initial(v);
@@ -203,7 +205,8 @@ pub fn model_description_fmi3(d: &Description, version: &str) -> String {
         let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(&desc.replace("fmi2", "fmi3")));
     }
     let _ = writeln!(x, "  </LogCategories>");
-    let _ = writeln!(x, r#"  <DefaultExperiment startTime="0" stopTime="{:?}" stepSize="{:?}"/>"#, d.default_experiment.0, d.default_experiment.1);
+    let (start, stop, step) = d.default_experiment;
+    let _ = writeln!(x, r#"  <DefaultExperiment startTime="{start:?}" stopTime="{stop:?}" stepSize="{step:?}"/>"#);
     let _ = writeln!(x, "  <ModelVariables>");
     let _ = writeln!(x, r#"    <Float64 name="time" valueReference="{VR3_TIME}" causality="independent" variability="continuous" unit="s" description="simulation time"/>"#);
     for v in &d.variables {
@@ -314,7 +317,7 @@ mod tests {
                 RealVariable { name: "n".into(), value_ref: 4, causality: "local", unit: String::new(), start: None, description: "count".into() },
             ],
             can_interpolate_inputs: true,
-            default_experiment: (1.0, 0.001),
+            default_experiment: (0.0, 1.0, 0.001),
         }
     }
 

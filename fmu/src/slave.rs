@@ -305,6 +305,7 @@ pub struct FmuState<S> {
     settings: S,
     phase: Phase,
     start_time: f64,
+    stop_time: Option<f64>,
     time: f64,
     pending: BTreeMap<u32, f64>,
     component: Option<SavedState>,
@@ -317,13 +318,29 @@ struct Wire<S> {
     settings: S,
     phase: Phase,
     start_time: f64,
+    stop_time: Option<f64>,
     time: f64,
     pending: Vec<(u32, f64)>,
     component: Option<Vec<u8>>,
 }
 
-/// The first bytes of every serialised state of a [`ComponentSlave`].
-pub const STATE_MAGIC: [u8; 8] = *b"SLOSHFS1";
+/// The first bytes of every serialised state of a [`ComponentSlave`]: the format's
+/// name and version. Version 2 added the stop time and the checksum.
+pub const STATE_MAGIC: [u8; 8] = *b"SLOSHFS2";
+
+/// The header of the first format (no stop time, no checksum), refused by name.
+const STATE_MAGIC_V1: [u8; 8] = *b"SLOSHFS1";
+
+/// The bytes of the checksum that ends every serialised state.
+pub const CHECKSUM_BYTES: usize = 8;
+
+/// The checksum of a serialised state: 64-bit FNV-1a over every byte before it
+/// (little-endian at the end of the state). Each step of FNV-1a is a bijection of
+/// its state for a given byte, so a state with any one byte changed never matches;
+/// a truncated or lengthened one practically never does.
+pub fn state_checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+}
 
 /// One instance of a model's FMU.
 pub struct ComponentSlave<M: SlaveModel> {
@@ -332,6 +349,9 @@ pub struct ComponentSlave<M: SlaveModel> {
     model: M,
     settings: M::Settings,
     start_time: f64,
+    /// The stop time of `fmi2SetupExperiment` (FMI 3.0: `fmi3EnterInitializationMode`)
+    /// when the importer defined one: a step past it is an error.
+    stop_time: Option<f64>,
     time: f64,
     phase: Phase,
     component: Option<M::C>,
@@ -371,6 +391,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
             model,
             settings,
             start_time: 0.0,
+            stop_time: None,
             time: 0.0,
             phase: Phase::Instantiated,
             component: None,
@@ -435,6 +456,18 @@ impl<M: SlaveModel> ComponentSlave<M> {
         self.variable(vr).map(|v| v.0).unwrap_or_else(|| format!("#{vr}"))
     }
 
+    /// A component's error as the slave's, with a variable the component names by its
+    /// value reference named as the FMU's `modelDescription.xml` does.
+    fn named(&self, e: slosh_coupler::ComponentError) -> SlaveError {
+        match e {
+            slosh_coupler::ComponentError::BadAccess { component, value_ref, reason } => SlaveError::error(format!(
+                "component `{component}`: variable `{}` (value reference {value_ref}) {reason}",
+                self.real_name(value_ref)
+            )),
+            e => SlaveError::error(e.to_string()),
+        }
+    }
+
     fn settable(&self, what: &str) -> R<()> {
         match self.phase {
             Phase::Instantiated | Phase::Initialization => Ok(()),
@@ -450,23 +483,38 @@ impl<M: SlaveModel> ComponentSlave<M> {
         }
         let mut c = self.model.build(&self.name, &self.settings, self.start_time)?;
         for (&vr, &x) in &self.pending {
-            c.set_real(vr, x).map_err(|e| SlaveError::error(e.to_string()))?;
+            c.set_real(vr, x).map_err(|e| self.named(e))?;
         }
         self.component = Some(c);
         self.dirty = false;
         Ok(())
     }
 
-    /// `fmi2SetupExperiment`.
-    pub fn setup_experiment(&mut self, start_time: f64) -> R<()> {
+    /// `fmi2SetupExperiment`: the start time, and the stop time when the importer
+    /// defines one (`stopTimeDefined`); a step that would end past it is then refused
+    /// ([`ComponentSlave::do_step`]), as FMI 2.0 and 3.0 require.
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> R<()> {
         self.expect("fmi2SetupExperiment", &[Phase::Instantiated])?;
         if !start_time.is_finite() {
             return Err(SlaveError::error(format!("fmi2SetupExperiment: startTime = {start_time} is not finite")));
         }
+        if let Some(stop) = stop_time {
+            if !(stop.is_finite() && stop >= start_time) {
+                return Err(SlaveError::error(format!(
+                    "fmi2SetupExperiment: stopTime = {stop} must be finite and not before startTime = {start_time}"
+                )));
+            }
+        }
         self.start_time = start_time;
+        self.stop_time = stop_time;
         self.time = start_time;
         self.dirty = true;
         Ok(())
+    }
+
+    /// The stop time the importer defined, if it did.
+    pub fn stop_time(&self) -> Option<f64> {
+        self.stop_time
     }
 
     /// `fmi2EnterInitializationMode`: builds the component from the settings.
@@ -498,6 +546,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
     pub fn reset(&mut self) {
         self.settings = self.model.default_settings();
         self.start_time = 0.0;
+        self.stop_time = None;
         self.time = 0.0;
         self.phase = Phase::Instantiated;
         self.component = None;
@@ -538,7 +587,9 @@ impl<M: SlaveModel> ComponentSlave<M> {
             _ => return Err(SlaveError::error(format!("fmi2SetReal: real variable {name} cannot be set"))),
         }
         if let Some(c) = self.component.as_mut() {
-            c.set_real(vr, value).map_err(|e| SlaveError::error(e.to_string()))?;
+            if let Err(e) = c.set_real(vr, value) {
+                return Err(self.named(e));
+            }
         }
         self.pending.insert(vr, value);
         Ok(())
@@ -558,7 +609,8 @@ impl<M: SlaveModel> ComponentSlave<M> {
         }
         self.expect("fmi2GetReal of a calculated variable", &[Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
         self.ensure_built()?;
-        self.comp()?.get_real(vr).map_err(|e| SlaveError::error(e.to_string()))
+        let r = self.comp()?.get_real(vr);
+        r.map_err(|e| self.named(e))
     }
 
     /// `fmi2SetRealInputDerivatives` of one input.
@@ -567,11 +619,15 @@ impl<M: SlaveModel> ComponentSlave<M> {
             return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: {} is not an input", self.real_name(vr))));
         }
         if order != 1 {
-            return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: order {order} is not supported (only 1)")));
+            return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: order {order} of {} is not supported (only 1)", self.real_name(vr))));
         }
         self.expect("fmi2SetRealInputDerivatives", &[Phase::Initialization, Phase::StepMode])?;
+        if !value.is_finite() {
+            return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: the derivative of {} = {value} is not finite", self.real_name(vr))));
+        }
         self.ensure_built()?;
-        self.comp()?.set_real_input_derivative(vr, value).map_err(|e| SlaveError::error(e.to_string()))
+        let r = self.comp()?.set_real_input_derivative(vr, value);
+        r.map_err(|e| self.named(e))
     }
 
     /// `fmi2SetInteger` of one variable.
@@ -617,6 +673,17 @@ impl<M: SlaveModel> ComponentSlave<M> {
         if !(h > 0.0 && h.is_finite() && t.is_finite()) {
             return Err(SlaveError::error(format!("fmi2DoStep: communicationStepSize = {h} at t = {t} must be positive and finite")));
         }
+        if let Some(stop) = self.stop_time {
+            // A master's t + h drifts by a few ulps from the stop time it aims at: a
+            // step that ends within 1e-9 of the larger of the stop time and the step
+            // is at the stop time, not past it.
+            if t + h - stop > 1e-9 * stop.abs().max(h) {
+                return Err(SlaveError::error(format!(
+                    "fmi2DoStep: the step from t = {t} by {h} ends at {} s, past the stopTime = {stop} s defined in fmi2SetupExperiment; the step was not taken",
+                    t + h
+                )));
+            }
+        }
         let r = self.comp()?.do_step(t, h);
         match r {
             Ok(()) => {
@@ -650,7 +717,15 @@ impl<M: SlaveModel> ComponentSlave<M> {
             Some(c) if !self.dirty => Some(c.save_state().map_err(|e| SlaveError::error(e.to_string()))?),
             _ => None,
         };
-        Ok(FmuState { settings: self.settings.clone(), phase: self.phase, start_time: self.start_time, time: self.time, pending: self.pending.clone(), component })
+        Ok(FmuState {
+            settings: self.settings.clone(),
+            phase: self.phase,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            time: self.time,
+            pending: self.pending.clone(),
+            component,
+        })
     }
 
     /// `fmi2SetFMUstate`. The component is rebuilt only when it does not exist or was
@@ -666,6 +741,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
             && matches!(s.phase, Phase::StepMode | Phase::Terminated);
         self.settings = s.settings.clone();
         self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
         self.time = s.time;
         self.pending = s.pending.clone();
         if !reuse {
@@ -701,20 +777,42 @@ impl<M: SlaveModel> ComponentSlave<M> {
             settings: s.settings.clone(),
             phase: s.phase,
             start_time: s.start_time,
+            stop_time: s.stop_time,
             time: s.time,
             pending: s.pending.iter().map(|(&k, &v)| (k, v)).collect(),
             component,
         };
-        postcard::to_stdvec(&w).map_err(|e| SlaveError::error(format!("fmi2SerializeFMUstate: {e}")))
+        let mut bytes = postcard::to_stdvec(&w).map_err(|e| SlaveError::error(format!("fmi2SerializeFMUstate: {e}")))?;
+        let sum = state_checksum(&bytes);
+        bytes.extend_from_slice(&sum.to_le_bytes());
+        Ok(bytes)
     }
 
     /// `fmi2DeSerializeFMUstate`: a saved state from bytes made by [`ComponentSlave::serialize`].
     pub fn deserialize(&mut self, bytes: &[u8]) -> R<FmuState<M::Settings>> {
         let bad = |m: &str| SlaveError::error(format!("fmi2DeSerializeFMUstate: {m}"));
+        if bytes.len() >= 8 && bytes[..8] == STATE_MAGIC_V1 {
+            return Err(bad("the state has the format of an older build of this FMU (header SLOSHFS1, without checksum), which this build does not read"));
+        }
         if bytes.len() < 8 || bytes[..8] != STATE_MAGIC {
             return Err(bad("not a state of this FMU (wrong header)"));
         }
-        let w: Wire<M::Settings> = postcard::from_bytes(bytes).map_err(|e| bad(&format!("not a state of this FMU: {e}")))?;
+        if bytes.len() < 8 + CHECKSUM_BYTES {
+            return Err(bad(&format!("the state is {} bytes long, too short to hold its checksum: it was cut short", bytes.len())));
+        }
+        let (body, tail) = bytes.split_at(bytes.len() - CHECKSUM_BYTES);
+        let stored = u64::from_le_bytes(tail.try_into().expect("eight bytes"));
+        let computed = state_checksum(body);
+        if stored != computed {
+            return Err(bad(&format!(
+                "the state's checksum does not match its {} bytes (stored {stored:016x}, computed {computed:016x}): the bytes were changed or cut after fmi2SerializeFMUstate wrote them; the state was refused",
+                bytes.len()
+            )));
+        }
+        let (w, rest): (Wire<M::Settings>, _) = postcard::take_from_bytes(body).map_err(|e| bad(&format!("not a state of this FMU: {e}")))?;
+        if !rest.is_empty() {
+            return Err(bad(&format!("not a state of this FMU: {} bytes after the state", rest.len())));
+        }
         let component = match &w.component {
             Some(b) => {
                 // The component's own deserialiser needs a component built as the state's.
@@ -728,6 +826,14 @@ impl<M: SlaveModel> ComponentSlave<M> {
             }
             None => None,
         };
-        Ok(FmuState { settings: w.settings, phase: w.phase, start_time: w.start_time, time: w.time, pending: w.pending.into_iter().collect(), component })
+        Ok(FmuState {
+            settings: w.settings,
+            phase: w.phase,
+            start_time: w.start_time,
+            stop_time: w.stop_time,
+            time: w.time,
+            pending: w.pending.into_iter().collect(),
+            component,
+        })
     }
 }

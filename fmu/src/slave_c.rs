@@ -6,50 +6,180 @@
 //!
 //! Each function checks its pointers and runs the safe code inside `catch_unwind`
 //! ([`with`]): a failure is a status with its reason sent to the importer's logger, a
-//! panic is `Fatal` and a failed instance, never an unwind into C. The functions a
+//! panic is `Fatal` and a failed instance, never an unwind into C. Instance and FMU
+//! state pointers are looked up in registries of the live ones before use, so a
+//! freed, foreign or made-up pointer is `Error`, not undefined behaviour. The functions a
 //! model does not offer (directional derivatives, output derivatives, asynchronous
 //! steps; in FMI 3.0 event mode, model exchange, clocks and the types other than
 //! Float64, Int64 and String) return `Error` with a logged message.
 
+use std::any::TypeId;
+use std::collections::BTreeMap;
 use std::ffi::c_int;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Mutex, MutexGuard};
 
-use crate::fmi2::{Component, Status};
+use crate::fmi2::{Component, FmuState, Status};
 use crate::slave::{Category, ComponentSlave, SlaveError, SlaveModel};
 
 fn code(s: Status) -> c_int {
     s as c_int
 }
 
-/// Runs `f` on the instance behind `c`: null check, `catch_unwind`, logging.
+/// The live instances of this library: address -> the model they are instances of.
+/// An instance pointer is used only if it is here, so that a freed, foreign or made-up
+/// pointer is answered with `Error` instead of being dereferenced. (A pointer freed and
+/// then handed out again by the allocator to a new instance of the same model cannot be
+/// told from that new instance: that much no registry can do.)
+static INSTANCES: Mutex<BTreeMap<usize, TypeId>> = Mutex::new(BTreeMap::new());
+
+/// The live FMU states of this library: address -> (model, owning instance).
+static STATES: Mutex<BTreeMap<usize, (TypeId, usize)>> = Mutex::new(BTreeMap::new());
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    // The maps hold plain numbers: a panic while one was locked leaves it consistent.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Whether `c` is a live instance of `M` made by this library.
+pub fn is_live<M: SlaveModel>(c: Component) -> bool {
+    lock(&INSTANCES).get(&(c as usize)) == Some(&TypeId::of::<M>())
+}
+
+/// A new instance on the heap, registered as live; its pointer for the importer.
+pub fn register<M: SlaveModel>(s: ComponentSlave<M>) -> Component {
+    let p = Box::into_raw(Box::new(s));
+    lock(&INSTANCES).insert(p as usize, TypeId::of::<M>());
+    p as Component
+}
+
+/// `fmi2FreeInstance`: frees a live instance of `M` and the FMU states it made (FMI:
+/// all the memory of the instance); a null, freed or foreign pointer is left alone.
+/// Returns whether `c` was a live instance.
 ///
 /// # Safety
-/// `c` must be null or a pointer returned by the instantiate function of the same
-/// model's library and not yet freed.
+/// None beyond FMI's: `c` is any pointer; it is dereferenced only if live.
+pub unsafe fn free_instance<M: SlaveModel>(c: Component) -> bool {
+    if c.is_null() || lock(&INSTANCES).remove(&(c as usize)).is_none() {
+        return false;
+    }
+    let owned: Vec<usize> = {
+        let mut states = lock(&STATES);
+        let mine: Vec<usize> = states.iter().filter(|(_, (_, o))| *o == c as usize).map(|(&a, _)| a).collect();
+        for a in &mine {
+            states.remove(a);
+        }
+        mine
+    };
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        for a in owned {
+            // SAFETY: registered by `put_state` from a `Box` of this model's state, and
+            // just removed from the registry, so freed once.
+            drop(unsafe { Box::from_raw(a as *mut crate::slave::FmuState<M::Settings>) });
+        }
+        // SAFETY: registered by `register` from a `Box`, just removed: freed once.
+        drop(unsafe { Box::from_raw(c as *mut ComponentSlave<M>) });
+    }));
+    true
+}
+
+/// The FMU state behind `state`, if it is a live state of `M` made by this library.
+///
+/// # Safety
+/// None beyond FMI's: `state` is dereferenced only if live.
+pub unsafe fn state<'a, M: SlaveModel>(state: FmuState) -> Result<&'a mut crate::slave::FmuState<M::Settings>, SlaveError> {
+    if state.is_null() {
+        return Err(null("FMUstate"));
+    }
+    match lock(&STATES).get(&(state as usize)) {
+        Some((t, _)) if *t == TypeId::of::<M>() => {}
+        _ => return Err(SlaveError::error("FMUstate is not a live state of this FMU (freed already, or never made by fmi2GetFMUstate or fmi2DeSerializeFMUstate)")),
+    }
+    // SAFETY: live, so a `Box` of this model's state not yet freed; FMI serialises calls.
+    Ok(unsafe { &mut *(state as *mut crate::slave::FmuState<M::Settings>) })
+}
+
+/// Stores `new` in `*slot` for the instance `owner`: a new registered state when
+/// `*slot` is null, else over the live state `*slot` points to.
+///
+/// # Safety
+/// `slot` must be null or valid for a read and a write (FMI's `FMUstate*`).
+pub unsafe fn put_state<M: SlaveModel>(owner: &ComponentSlave<M>, slot: *mut FmuState, new: crate::slave::FmuState<M::Settings>) -> Result<(), SlaveError> {
+    if slot.is_null() {
+        return Err(null("FMUstate"));
+    }
+    // SAFETY: guaranteed by the caller.
+    let current = unsafe { *slot };
+    if current.is_null() {
+        let p = Box::into_raw(Box::new(new));
+        lock(&STATES).insert(p as usize, (TypeId::of::<M>(), owner as *const _ as usize));
+        // SAFETY: guaranteed by the caller.
+        unsafe { *slot = p as FmuState };
+    } else {
+        // SAFETY: `state` checks that it is live.
+        *unsafe { state::<M>(current) }? = new;
+    }
+    Ok(())
+}
+
+/// `fmi2FreeFMUstate`: frees the live state `*slot` and sets `*slot` to null; a null
+/// `slot` or `*slot` is nothing to free.
+///
+/// # Safety
+/// `slot` must be null or valid for a read and a write.
+pub unsafe fn free_state<M: SlaveModel>(slot: *mut FmuState) -> Result<(), SlaveError> {
+    // SAFETY: guaranteed by the caller.
+    if slot.is_null() || unsafe { *slot }.is_null() {
+        return Ok(());
+    }
+    // SAFETY: as above.
+    let p = unsafe { *slot };
+    // SAFETY: `state` checks that it is live.
+    unsafe { state::<M>(p) }?;
+    lock(&STATES).remove(&(p as usize));
+    // SAFETY: live until the line above, a `Box` of this model's state: freed once.
+    drop(unsafe { Box::from_raw(p as *mut crate::slave::FmuState<M::Settings>) });
+    // SAFETY: guaranteed by the caller.
+    unsafe { *slot = std::ptr::null_mut() };
+    Ok(())
+}
+
+/// Runs `f` on the instance behind `c`: live-instance check, `catch_unwind`, logging.
+/// A null, freed or foreign `c` is `Error` (with no logger to tell: it belongs to the
+/// instance). A call that succeeds is logged under `logCalls` (when enabled) after it
+/// ran; one that fails logs its failure only, under its status's category.
+///
+/// # Safety
+/// None beyond FMI's: `c` is dereferenced only if it is a live instance of `M`.
 pub unsafe fn with<M: SlaveModel>(c: Component, func: &'static str, f: impl FnOnce(&mut ComponentSlave<M>) -> Result<(), SlaveError>) -> c_int {
-    if c.is_null() {
+    if c.is_null() || !is_live::<M>(c) {
         return code(Status::Error);
     }
     let p = c as *mut ComponentSlave<M>;
     let r = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: guaranteed by the caller; the importer serialises calls per instance.
+        // SAFETY: live (checked above); the importer serialises calls per instance.
         let s = unsafe { &mut *p };
-        if s.logger().enabled(Category::Calls) {
-            s.logger().log(Status::Ok, Category::Calls, func);
-        }
         f(s)
     }));
     // SAFETY: as above; the closure has ended.
     let s = unsafe { &mut *p };
-    match r {
-        Ok(Ok(())) => code(Status::Ok),
+    let logged = catch_unwind(AssertUnwindSafe(|| match &r {
+        Ok(Ok(())) => {
+            if s.logger().enabled(Category::Calls) {
+                s.logger().log(Status::Ok, Category::Calls, func);
+            }
+            code(Status::Ok)
+        }
         Ok(Err(e)) => {
             let cat = match e.status {
                 Status::Warning => Category::Warning,
                 Status::Fatal => Category::Fatal,
                 _ => Category::Error,
             };
-            s.logger().log(e.status, cat, &format!("{func}: {}", e.message));
+            // A message that already starts with the function's name is not prefixed again.
+            let named = crate::slave::fmi3_names(&e.message).starts_with(&format!("{}:", crate::slave::fmi3_names(func)));
+            let message = if named { e.message.clone() } else { format!("{func}: {}", e.message) };
+            s.logger().log(e.status, cat, &message);
             code(e.status)
         }
         Err(panic) => {
@@ -59,9 +189,15 @@ pub unsafe fn with<M: SlaveModel>(c: Component, func: &'static str, f: impl FnOn
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
             s.fail();
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                s.logger().log(Status::Fatal, Category::Fatal, &format!("{func}: internal error: {what}"))
-            }));
+            s.logger().log(Status::Fatal, Category::Fatal, &format!("{func}: internal error: {what}"));
+            code(Status::Fatal)
+        }
+    }));
+    match logged {
+        Ok(status) => status,
+        // The logger itself panicked: nothing more to tell, the instance is unusable.
+        Err(_) => {
+            s.fail();
             code(Status::Fatal)
         }
     }
@@ -212,7 +348,7 @@ macro_rules! export_fmi {
                 };
                 let log2 = $crate::slave::Logger::new(callbacks, &name, true);
                 match $crate::slave::ComponentSlave::<$model>::instantiate(&name, fmu_type, &guid, res.as_deref(), log) {
-                    Ok(s) => Box::into_raw(Box::new(s)) as $crate::fmi2::Component,
+                    Ok(s) => $crate::slave_c::register(s),
                     Err(e) => {
                         log2.log(e.status, $crate::slave::Category::Error, &e.message);
                         std::ptr::null_mut()
@@ -222,29 +358,26 @@ macro_rules! export_fmi {
             r.unwrap_or(std::ptr::null_mut())
         }
 
-        /// `fmi2FreeInstance`.
+        /// `fmi2FreeInstance`: frees the instance and the FMU states it made; a null,
+        /// freed or foreign pointer is left alone.
         #[no_mangle]
         pub unsafe extern "C" fn fmi2FreeInstance(c: $crate::fmi2::Component) {
-            if c.is_null() {
-                return;
-            }
-            let _ = ::std::panic::catch_unwind(::std::panic::AssertUnwindSafe(|| {
-                // SAFETY: `c` came from `fmi2Instantiate` and is freed once.
-                drop(unsafe { Box::from_raw(c as *mut $crate::slave::ComponentSlave<$model>) });
-            }));
+            unsafe { $crate::slave_c::free_instance::<$model>(c) };
         }
 
-        /// `fmi2SetupExperiment` (the tolerance and stop time are not used: the sub-step is a parameter).
+        /// `fmi2SetupExperiment`: the start time, and the stop time when defined (a step
+        /// past it is then an error). The tolerance is not used: the sub-step is a parameter.
         #[no_mangle]
         pub unsafe extern "C" fn fmi2SetupExperiment(
             c: $crate::fmi2::Component,
             _tolerance_defined: $crate::fmi2::Boolean,
             _tolerance: $crate::fmi2::Real,
             start_time: $crate::fmi2::Real,
-            _stop_time_defined: $crate::fmi2::Boolean,
-            _stop_time: $crate::fmi2::Real,
+            stop_time_defined: $crate::fmi2::Boolean,
+            stop_time: $crate::fmi2::Real,
         ) -> ::std::ffi::c_int {
-            unsafe { $crate::slave_c::with::<$model>(c, "fmi2SetupExperiment", |s| s.setup_experiment(start_time)) }
+            let stop = (stop_time_defined != $crate::fmi2::FALSE).then_some(stop_time);
+            unsafe { $crate::slave_c::with::<$model>(c, "fmi2SetupExperiment", |s| s.setup_experiment(start_time, stop)) }
         }
 
         /// `fmi2EnterInitializationMode`.
@@ -399,12 +532,7 @@ macro_rules! export_fmi {
                         return Err($crate::slave_c::null("FMUstate"));
                     }
                     let new = s.get_state()?;
-                    if (*state).is_null() {
-                        *state = Box::into_raw(Box::new(new)) as *mut ::std::ffi::c_void;
-                    } else {
-                        *((*state) as *mut $crate::slave::FmuState<<$model as $crate::slave::SlaveModel>::Settings>) = new;
-                    }
-                    Ok(())
+                    $crate::slave_c::put_state(s, state, new)
                 })
             }
         }
@@ -414,10 +542,7 @@ macro_rules! export_fmi {
         pub unsafe extern "C" fn fmi2SetFMUstate(c: $crate::fmi2::Component, state: $crate::fmi2::FmuState) -> ::std::ffi::c_int {
             unsafe {
                 $crate::slave_c::with::<$model>(c, "fmi2SetFMUstate", |s| {
-                    if state.is_null() {
-                        return Err($crate::slave_c::null("FMUstate"));
-                    }
-                    s.set_state(&*(state as *const $crate::slave::FmuState<<$model as $crate::slave::SlaveModel>::Settings>))
+                    s.set_state($crate::slave_c::state::<$model>(state)?)
                 })
             }
         }
@@ -426,14 +551,7 @@ macro_rules! export_fmi {
         #[no_mangle]
         pub unsafe extern "C" fn fmi2FreeFMUstate(c: $crate::fmi2::Component, state: *mut $crate::fmi2::FmuState) -> ::std::ffi::c_int {
             unsafe {
-                $crate::slave_c::with::<$model>(c, "fmi2FreeFMUstate", |_| {
-                    if state.is_null() || (*state).is_null() {
-                        return Ok(());
-                    }
-                    drop(Box::from_raw((*state) as *mut $crate::slave::FmuState<<$model as $crate::slave::SlaveModel>::Settings>));
-                    *state = std::ptr::null_mut();
-                    Ok(())
-                })
+                $crate::slave_c::with::<$model>(c, "fmi2FreeFMUstate", |_| $crate::slave_c::free_state::<$model>(state))
             }
         }
 
@@ -442,13 +560,11 @@ macro_rules! export_fmi {
         pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: $crate::fmi2::Component, state: $crate::fmi2::FmuState, size: *mut usize) -> ::std::ffi::c_int {
             unsafe {
                 $crate::slave_c::with::<$model>(c, "fmi2SerializedFMUstateSize", |s| {
-                    if state.is_null() {
-                        return Err($crate::slave_c::null("FMUstate"));
-                    }
+                    let st = $crate::slave_c::state::<$model>(state)?;
                     if size.is_null() {
                         return Err($crate::slave_c::null("size"));
                     }
-                    *size = s.serialize(&*(state as *const $crate::slave::FmuState<<$model as $crate::slave::SlaveModel>::Settings>))?.len();
+                    *size = s.serialize(st)?.len();
                     Ok(())
                 })
             }
@@ -459,10 +575,7 @@ macro_rules! export_fmi {
         pub unsafe extern "C" fn fmi2SerializeFMUstate(c: $crate::fmi2::Component, state: $crate::fmi2::FmuState, bytes: *mut $crate::fmi2::Byte, size: usize) -> ::std::ffi::c_int {
             unsafe {
                 $crate::slave_c::with::<$model>(c, "fmi2SerializeFMUstate", |s| {
-                    if state.is_null() {
-                        return Err($crate::slave_c::null("FMUstate"));
-                    }
-                    let data = s.serialize(&*(state as *const $crate::slave::FmuState<<$model as $crate::slave::SlaveModel>::Settings>))?;
+                    let data = s.serialize($crate::slave_c::state::<$model>(state)?)?;
                     if data.len() != size {
                         return Err($crate::slave::SlaveError::error(format!("the buffer holds {size} bytes, the state needs {}", data.len())));
                     }
@@ -483,12 +596,7 @@ macro_rules! export_fmi {
                     }
                     let data = $crate::slave_c::slice(bytes as *const u8, size).ok_or_else(|| $crate::slave_c::null("serializedState"))?;
                     let new = s.deserialize(data)?;
-                    if (*state).is_null() {
-                        *state = Box::into_raw(Box::new(new)) as *mut ::std::ffi::c_void;
-                    } else {
-                        *((*state) as *mut $crate::slave::FmuState<<$model as $crate::slave::SlaveModel>::Settings>) = new;
-                    }
-                    Ok(())
+                    $crate::slave_c::put_state(s, state, new)
                 })
             }
         }
@@ -652,7 +760,7 @@ macro_rules! export_fmi {
                 let Some(token) = token else { return fail("instantiationToken is missing") };
                 let resources = res.filter(|r| !r.is_empty()).map(|r| ::std::path::PathBuf::from(r.into_owned()));
                 match $crate::slave::ComponentSlave::<$model>::with_resources(&name, &token, resources, log) {
-                    Ok(s) => Box::into_raw(Box::new(s)) as *mut ::std::ffi::c_void,
+                    Ok(s) => $crate::slave_c::register(s),
                     Err(e) => fail(&e.message),
                 }
             }));
@@ -706,19 +814,20 @@ macro_rules! export_fmi {
             unsafe { fmi2FreeInstance(c) }
         }
 
-        /// `fmi3EnterInitializationMode`: the start time; tolerance and stop time are not used.
+        /// `fmi3EnterInitializationMode`: the start time, and the stop time when defined
+        /// (a step past it is then an error); the tolerance is not used.
         #[no_mangle]
         pub unsafe extern "C" fn fmi3EnterInitializationMode(
             c: *mut ::std::ffi::c_void,
             _tolerance_defined: bool,
             _tolerance: f64,
             start_time: f64,
-            _stop_time_defined: bool,
-            _stop_time: f64,
+            stop_time_defined: bool,
+            stop_time: f64,
         ) -> ::std::ffi::c_int {
             unsafe {
                 $crate::slave_c::with::<$model>(c, "fmi3EnterInitializationMode", |s| {
-                    s.setup_experiment(start_time)?;
+                    s.setup_experiment(start_time, stop_time_defined.then_some(stop_time))?;
                     s.enter_initialization()
                 })
             }

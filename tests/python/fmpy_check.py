@@ -3,6 +3,14 @@
     fmpy_check.py validate FMU                      -> JSON list of problems
     fmpy_check.py simulate FMU OUT.csv STOP STEP [--start name=value]... [--input CSV --mode ramp|held]
     fmpy_check.py rollback FMU                      -> JSON summary of the rollback checks
+    fmpy_check.py conformance FMU OTHER_FMU         -> JSON of what the FMU answered to misuse
+
+`conformance` drives a liquid FMU (FMI 2.0 or 3.0) with fmpy's low-level slave: its
+default experiment; a stop time of 0.01 s, stepped to it in 0.002 s steps and then one
+step past it; a serialised state with one byte flipped; a NaN input derivative (FMI
+2.0); a call on an instance freed with the raw free function (the library stays
+loaded); a call with an instance of OTHER_FMU (another library in the same process).
+Every message the FMU logs is recorded, by call.
 
 `simulate` writes every communication point with the values in full precision (repr).
 With `--input` (columns t_s, Q_fluid) the moment is fed as an fmpy input signal:
@@ -223,6 +231,123 @@ def rollback(path):
                       "blob_bytes": len(blob)}))
 
 
+def conformance(path, other_path):
+    from ctypes import c_void_p
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.fmi3 import fmi3LogMessageCallback
+
+    md = read_model_description(path)
+    v3 = md.fmiVersion == "3.0"
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    log = []
+    labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+
+    def log2(env, name, status, category, message):
+        log.append(f"[{labels[status]}] {message.decode('utf-8').replace('%%', '%')}")
+
+    def log3(env, status, category, message):
+        log.append(f"[{labels[status]}] {message.decode('utf-8')}")
+
+    def slave(p, name):
+        m = read_model_description(p)
+        cls = FMU3Slave if m.fmiVersion == "3.0" else FMU2Slave
+        fmu = cls(guid=m.guid, unzipDirectory=extract(p), modelIdentifier=m.coSimulation.modelIdentifier, instanceName=name)
+        if m.fmiVersion == "3.0":
+            fmu.instantiate(loggingOn=True, logMessage=log3)
+        else:
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(log2)
+            fmu._keep_callbacks = cb
+            fmu.instantiate(callbacks=cb, loggingOn=True)
+        return fmu
+
+    def call(label, f):
+        """Runs f; returns (status, messages logged during the call)."""
+        del log[:]
+        try:
+            f()
+            status = "ok"
+        except FMICallException as e:
+            status = "error" if ("status 3" in str(e) or "status 4" in str(e)) else str(e)
+        return {"call": label, "status": status, "messages": list(log)}
+
+    def get(fmu, names):
+        ids = [vr[n] for n in names]
+        return fmu.getFloat64(ids) if v3 else fmu.getReal(ids)
+
+    def set_(fmu, names, values):
+        ids = [vr[n] for n in names]
+        return fmu.setFloat64(ids, values) if v3 else fmu.setReal(ids, values)
+
+    de = md.defaultExperiment
+    out = {"fmi": md.fmiVersion, "default_experiment": [float(de.startTime), float(de.stopTime), float(de.stepSize)]}
+    fmu = slave(path, "conformance")
+    h, stop = 0.002, 0.01
+    if v3:
+        fmu.enterInitializationMode(startTime=0.0, stopTime=stop)
+    else:
+        fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    calls = []
+    for k in range(5):
+        set_(fmu, ["phi", "phi_dot", "phi_ddot"], [0.05 * (k + 1), 0.1, 0.0])
+        r = call(f"doStep from {k * h}", lambda: fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h))
+        calls.append(r)
+    out["steps_to_stop"] = [c["status"] for c in calls]
+    out["ok_logged_by_a_step"] = any(m.startswith("[OK]") for m in calls[0]["messages"])
+    out["past_stop"] = call("doStep past stopTime", lambda: fmu.doStep(currentCommunicationPoint=5 * h, communicationStepSize=h))
+    out["q_at_stop"] = get(fmu, ["Q_fluid"])[0]
+
+    # A serialised state, once as written and once with one byte flipped.
+    if v3:
+        state = fmu.getFMUState()
+        blob = fmu.serializeFMUState(state)
+    else:
+        state = fmu.getFMUstate()
+        blob = fmu.serializeFMUstate(state)
+    flipped = bytearray(blob)
+    flipped[len(flipped) // 2] ^= 0xFF
+    flipped = bytes(flipped)
+
+    def restore(b):
+        s2 = fmu.deserializeFMUState(b) if v3 else fmu.deSerializeFMUstate(b)
+        if v3:
+            fmu.setFMUState(s2)
+        else:
+            fmu.setFMUstate(s2)
+
+    out["intact_state"] = call("deserialise the state as written", lambda: restore(blob))
+    out["flipped_state"] = call("deserialise the state with a byte flipped", lambda: restore(flipped))
+    out["q_after_flipped"] = get(fmu, ["Q_fluid"])[0]
+    if not v3:
+        out["nan_derivative"] = call("setRealInputDerivatives(phi, NaN)", lambda: fmu.setRealInputDerivatives([vr["phi"]], [1], [float("nan")]))
+
+    # Another library's instance, in the same process.
+    other = slave(other_path, "other")
+    foreign = c_void_p(other.component) if not isinstance(other.component, c_void_p) else other.component
+    if v3:
+        out["foreign_instance"] = call("fmi3DoStep on another FMU's instance", lambda: fmu.fmi3DoStep(foreign, 0.0, h, True, None, None, None, None))
+    else:
+        out["foreign_instance"] = call("fmi2DoStep on another FMU's instance", lambda: fmu.fmi2DoStep(foreign, 0.0, h, 1))
+
+    # A freed instance: the raw free function, the library stays loaded.
+    dangling = fmu.component
+    if v3:
+        fmu.fmi3FreeInstance(dangling)
+        out["freed_instance"] = call("fmi3DoStep on a freed instance", lambda: fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h))
+        out["freed_get"] = call("fmi3GetFloat64 on a freed instance", lambda: get(fmu, ["Q_fluid"]))
+        fmu.fmi3FreeInstance(dangling)
+    else:
+        fmu.fmi2FreeInstance(dangling)
+        out["freed_instance"] = call("fmi2DoStep on a freed instance", lambda: fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h))
+        out["freed_get"] = call("fmi2GetReal on a freed instance", lambda: get(fmu, ["Q_fluid"]))
+        fmu.fmi2FreeInstance(dangling)
+    out["survived"] = True
+    print(json.dumps(out))
+
+
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "validate":
@@ -231,5 +356,7 @@ if __name__ == "__main__":
         simulate(sys.argv[2:])
     elif cmd == "rollback":
         rollback(sys.argv[2])
+    elif cmd == "conformance":
+        conformance(sys.argv[2], sys.argv[3])
     else:
         raise SystemExit(f"unknown command {cmd}")

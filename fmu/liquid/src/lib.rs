@@ -68,8 +68,10 @@ fn interface(spec: &LiquidSpec) -> R<(Vec<(String, u32, Causality, Option<f64>)>
     Ok((short, long, c.accepts_input_derivatives()))
 }
 
-/// The `modelDescription.xml` contents of the FMU of `spec` (the spec's bytes make the GUID).
-pub fn description(spec: &LiquidSpec) -> Result<Description, String> {
+/// The `modelDescription.xml` contents of the FMU of `spec` (the spec's bytes make the
+/// GUID), with `experiment` = (start, stop, step) \[s\] as its default experiment (the
+/// case's `start_time`, `end_time` and `coupling.dt`).
+pub fn description(spec: &LiquidSpec, experiment: (f64, f64, f64)) -> Result<Description, String> {
     let bytes = spec.encode().map_err(|e| e.to_string())?;
     let (_, variables, interpolate) = interface(spec).map_err(|e| e.message)?;
     let what = match spec {
@@ -87,7 +89,7 @@ pub fn description(spec: &LiquidSpec) -> Result<Description, String> {
         ),
         variables,
         can_interpolate_inputs: interpolate,
-        default_experiment: (1.0, 0.001),
+        default_experiment: experiment,
     })
 }
 
@@ -139,7 +141,12 @@ mod tests {
     use slosh_fmu::slave::{Logger, Phase};
 
     fn resources(spec: &LiquidSpec) -> (std::path::PathBuf, String) {
-        let dir = std::env::temp_dir().join(format!("slosh-liquid-fmu-test-{}-{}", std::process::id(), spec.model_name()));
+        resources_in(spec, "")
+    }
+
+    /// The resources of `spec` in a folder of its own for each `tag` (tests run at once).
+    fn resources_in(spec: &LiquidSpec, tag: &str) -> (std::path::PathBuf, String) {
+        let dir = std::env::temp_dir().join(format!("slosh-liquid-fmu-test-{}-{}{tag}", std::process::id(), spec.model_name()));
         std::fs::create_dir_all(&dir).unwrap();
         let bytes = spec.encode().unwrap();
         std::fs::write(dir.join(SPEC_RESOURCE), &bytes).unwrap();
@@ -161,7 +168,7 @@ mod tests {
         assert!(s.get_real(3).unwrap_err().message.contains("not allowed in state Instantiated"));
         s.set_real(0, 0.01).unwrap();
         native.set_real(0, 0.01).unwrap();
-        s.setup_experiment(0.0).unwrap();
+        s.setup_experiment(0.0, None).unwrap();
         s.enter_initialization().unwrap();
         s.exit_initialization().unwrap();
         native.initialize(0.0).unwrap();
@@ -204,13 +211,75 @@ mod tests {
         let _ = std::fs::remove_dir_all(dir);
     }
 
+    /// Through the C functions: a step past a defined stop time is an error that leaves
+    /// the instance stepping; a serialised state with a byte flipped, a freed or
+    /// foreign instance, and a freed state are errors, never dereferenced.
+    #[test]
+    fn c_functions_refuse_misuse() {
+        let spec = LiquidSpec::LinearSloshing(LinearSloshingParams::default());
+        let (dir, guid) = resources_in(&spec, "-c");
+        let uri = std::ffi::CString::new(format!("file://{}", dir.display())).unwrap();
+        let guid = std::ffi::CString::new(guid).unwrap();
+        let (ok, error) = (0, slosh_fmu::fmi2::Status::Error as std::ffi::c_int);
+        unsafe {
+            let c = fmi2Instantiate(c"t".as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), std::ptr::null(), 0, 0);
+            assert!(!c.is_null());
+            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 0.004), ok);
+            assert_eq!(fmi2EnterInitializationMode(c), ok);
+            assert_eq!(fmi2ExitInitializationMode(c), ok);
+            let phi = [0u32];
+            assert_eq!(fmi2SetReal(c, phi.as_ptr(), 1, [0.05].as_ptr()), ok);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.002, 1), ok);
+            assert_eq!(fmi2DoStep(c, 0.002, 0.002, 1), ok);
+            assert_eq!(fmi2DoStep(c, 0.004, 0.002, 1), error, "a step past stopTime = 0.004");
+            let q = [3u32];
+            let mut v = [0.0];
+            assert_eq!(fmi2GetReal(c, q.as_ptr(), 1, v.as_mut_ptr()), ok, "the refused step failed the instance");
+            let mut st: slosh_fmu::fmi2::FmuState = std::ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut st), ok);
+            let mut n = 0usize;
+            assert_eq!(fmi2SerializedFMUstateSize(c, st, &mut n), ok);
+            let mut bytes = vec![0u8; n];
+            assert_eq!(fmi2SerializeFMUstate(c, st, bytes.as_mut_ptr().cast(), n), ok);
+            let mut back: slosh_fmu::fmi2::FmuState = std::ptr::null_mut();
+            assert_eq!(fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), n, &mut back), ok);
+            for k in [8, n / 2, n - 1] {
+                let mut bad = bytes.clone();
+                bad[k] ^= 0x01;
+                let mut none: slosh_fmu::fmi2::FmuState = std::ptr::null_mut();
+                assert_eq!(fmi2DeSerializeFMUstate(c, bad.as_ptr().cast(), n, &mut none), error, "byte {k} flipped");
+                assert!(none.is_null());
+            }
+            assert_eq!(fmi2FreeFMUstate(c, &mut back), ok);
+            let freed = st;
+            assert_eq!(fmi2FreeFMUstate(c, &mut st), ok);
+            assert_eq!(fmi2SetFMUstate(c, freed), error, "a freed state");
+            let mut made_up = 0x1000usize as slosh_fmu::fmi2::FmuState;
+            assert_eq!(fmi2FreeFMUstate(c, &mut made_up), error, "a made-up state");
+            let mut x = 0.0f64;
+            assert_eq!(fmi2DoStep((&mut x as *mut f64).cast(), 0.0, 0.002, 1), error, "a foreign pointer");
+            // A state of an instance goes with it.
+            let mut kept: slosh_fmu::fmi2::FmuState = std::ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut kept), ok);
+            fmi2FreeInstance(c);
+            assert_eq!(fmi2DoStep(c, 0.004, 0.002, 1), error, "a freed instance");
+            assert_eq!(fmi2GetReal(c, q.as_ptr(), 1, v.as_mut_ptr()), error);
+            fmi2FreeInstance(c);
+            let other = fmi2Instantiate(c"u".as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), std::ptr::null(), 0, 0);
+            assert!(!other.is_null());
+            assert_eq!(fmi2SetFMUstate(other, kept), error, "a state freed with its instance");
+            fmi2FreeInstance(other);
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
     /// The rigid liquid's parameters are FMU parameters with the spec's start values,
     /// settable before initialisation only; the FMI 2.0 description reads back.
     #[test]
     fn parameters_and_description() {
         let spec = LiquidSpec::RigidLiquid(slosh_fluid::RigidLiquidParams { added_inertia: 2.0, mass: 0.0, com_x: 0.0, com_y: 0.0, g: 9.81 });
         let (dir, guid) = resources(&spec);
-        let d = description(&spec).unwrap();
+        let d = description(&spec, (0.0, 1.0, 0.001)).unwrap();
         assert_eq!(d.guid, guid);
         assert!(!d.can_interpolate_inputs);
         let ia = d.variables.iter().find(|v| v.name == "added_inertia").unwrap();

@@ -248,7 +248,7 @@ mod tests {
         let mut s = slave();
         s.set_integer(roll::VR_MASS_MOTION, Law::Sinusoid as i32).unwrap();
         s.set_real(11, k_df).unwrap();
-        s.setup_experiment(0.0).unwrap();
+        s.setup_experiment(0.0, None).unwrap();
         s.enter_initialization().unwrap();
         s.exit_initialization().unwrap();
         s
