@@ -271,6 +271,7 @@ pub fn cosimulation_in(case: &Case, out: Option<&std::path::Path>) -> Result<CoS
     let system = system_in(case, out)?;
     let mut sim = CoSimulation::new(system, scheme(case), case.start_time, case.coupling.dt).context("coupling")?;
     sim.set_predictor(case.coupling.predictor);
+    sim.set_input_derivatives(case.coupling.input_derivatives);
     for (name, n) in &case.coupling.substeps {
         sim.set_substeps(name, *n).with_context(|| format!("coupling.substeps.{name}"))?;
     }
@@ -280,6 +281,35 @@ pub fn cosimulation_in(case: &Case, out: Option<&std::path::Path>) -> Result<CoS
         sim.set_interface_work(&q, &w)?;
     }
     Ok(sim)
+}
+
+/// What `slosh run` notes before it starts: for every FMU in a slot that cannot take
+/// input derivatives (an FMI 3.0 FMU, or an FMI 2.0 one without
+/// `canInterpolateInputs`) while the scheme would pass them (see
+/// [`CoSimulation::would_pass_input_derivatives`]), one line saying that it holds its
+/// inputs where the built-in components follow the ramp, and how to compare exactly.
+pub fn input_derivative_notes(case: &Case, sim: &CoSimulation) -> Vec<String> {
+    let mut notes = Vec::new();
+    let slots = [
+        (STRUCTURE, match &case.structure {
+            StructureConfig::Fmu { file, .. } => Some(file),
+            _ => None,
+        }),
+        (FLUID, match &case.fluid {
+            Some(FluidConfig::Fmu { file, .. }) => Some(file),
+            _ => None,
+        }),
+    ];
+    for (slot, file) in slots {
+        let (Some(file), Some(i)) = (file, sim.system().index_of(slot)) else { continue };
+        if !sim.system().components()[i].accepts_input_derivatives() && sim.would_pass_input_derivatives(i) {
+            notes.push(format!(
+                "note: the FMU in the {slot} slot ({}) cannot take input derivatives: it holds its inputs at their step-end values, where the scheme ramps them for built-in components over each step; the run differs from a native one by O(dt); set coupling.input_derivatives = false to hold every component's inputs, so that a native run compares to the bit",
+                file.display()
+            ));
+        }
+    }
+    notes
 }
 
 /// Everything `slosh run` would refuse from the files alone (what `slosh check` checks

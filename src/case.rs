@@ -72,6 +72,16 @@ pub struct CouplingConfig {
     /// Settings of the implicit scheme (ignored by the explicit ones).
     #[serde(default)]
     pub implicit: ImplicitConfig,
+    /// Whether an input that changes over a step reaches the components that accept
+    /// input derivatives as a ramp (`true`, the default), or every component gets its
+    /// end value held over the step (`false`), as an FMI 3.0 FMU or a master that holds
+    /// its inputs does, so that a native run compares with those to the bit.
+    #[serde(default = "default_input_derivatives")]
+    pub input_derivatives: bool,
+}
+
+fn default_input_derivatives() -> bool {
+    true
 }
 
 /// Settings of the implicit scheme.

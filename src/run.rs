@@ -1017,6 +1017,9 @@ fn prepare(case: &Case, out: &Path, opts: &RunOptions, resuming: bool) -> Result
 fn start(case: &Case, out: &Path, run_id: &str, wall: Instant) -> Result<(CoSimulation, Option<RollHistory>)> {
     let started = (|| -> Result<(CoSimulation, Option<RollHistory>)> {
         let mut sim = build::cosimulation_in(case, Some(out))?;
+        for note in build::input_derivative_notes(case, &sim) {
+            eprintln!("{note}");
+        }
         sim.initialize()?;
         let reference = case.reference.as_ref().map(|r| RollHistory::load(case, r)).transpose()?;
         Ok((sim, reference))

@@ -11,8 +11,12 @@
 //! * an FMI 3.0 FMU has no input derivatives, so it holds `Q_fluid` over a step where
 //!   the native roll follows the ramp from the step's start to the moment the liquid
 //!   returned (explicit serial and implicit schemes with a liquid whose moment changes);
-//!   in the explicit parallel scheme with the constant predictor the ramp is flat and
-//!   the two agree;
+//!   `slosh run` notes on stderr, in exactly those cells, that the FMI 3.0 FMU cannot
+//!   take the ramp. With `coupling.input_derivatives = false` no component gets a
+//!   ramp (the liquid neither): the FMI 3.0 FMU so run (`fmu3_held`) and the native
+//!   roll so run (`spheric_roll_held`) agree to 1e-12 rad in every cell, with no note
+//!   (and the held and the ramped native rolls differ where a ramp exists, so the
+//!   switch is seen);
 //! * the PythonFMU roll (tests/python/LinearRollPy.py) holds its input and steps with
 //!   the closed form, its twin ramps the input and integrates with RK4 sub-steps: the
 //!   same O(dt) input difference, plus the RK4 truncation error.
@@ -47,6 +51,8 @@ fn structure(name: &str) -> Value {
             "mass_motion": { "law": "table", "file": root().join("cases/data/spheric9_T1-94_A100mm.csv") },
             "max_substep": 0.0005
         }),
+        "spheric_roll_held" => structure("spheric_roll"),
+        "fmu3_held" => structure("fmu3"),
         "fmu2" => json!({ "model": "fmu", "file": exported_fmu() }),
         "fmu3" => json!({ "model": "fmu", "file": exported_fmu3() }),
         "pythonfmu" => json!({
@@ -86,12 +92,17 @@ fn liquid(name: &str, dir: &Path) -> Option<Value> {
     }
 }
 
-/// What one cell did: its roll history, or `slosh check`'s refusal.
+/// What one cell did: its roll history and what `slosh run` said on stderr, or
+/// `slosh check`'s refusal.
 #[derive(Clone, Debug)]
 enum Outcome {
-    Ran { t: Vec<f64>, phi: Vec<f64> },
+    Ran { t: Vec<f64>, phi: Vec<f64>, stderr: String },
     Refused(String),
 }
+
+/// The note `slosh run` gives for an FMU that cannot take the input derivatives the
+/// scheme would pass.
+const NOTE: &str = "cannot take input derivatives";
 
 fn run_cell(dir: &Path, s: &str, l: &str, scheme: &str) -> Outcome {
     let end = if l == "sph" { 1.0 } else { 3.0 };
@@ -105,6 +116,9 @@ fn run_cell(dir: &Path, s: &str, l: &str, scheme: &str) -> Outcome {
     if let Some(f) = liquid(l, dir) {
         case["fluid"] = f;
     }
+    if s.ends_with("_held") {
+        case["coupling"]["input_derivatives"] = json!(false);
+    }
     let name = format!("{s}-{l}-{scheme}");
     let path = dir.join(format!("{name}.json"));
     std::fs::write(&path, serde_json::to_string_pretty(&case).unwrap()).unwrap();
@@ -116,7 +130,7 @@ fn run_cell(dir: &Path, s: &str, l: &str, scheme: &str) -> Outcome {
     let o = slosh().arg("run").arg(&path).arg("--out").arg(&out).arg("--quiet").output().unwrap();
     assert!(o.status.success(), "cell {name} passed `slosh check` but `slosh run` failed: {}", String::from_utf8_lossy(&o.stderr));
     let c = columns(&out.join("timeseries.csv"), &["t_s", "phi_rad"]);
-    Outcome::Ran { t: c[0].clone(), phi: c[1].clone() }
+    Outcome::Ran { t: c[0].clone(), phi: c[1].clone(), stderr: String::from_utf8_lossy(&o.stderr).into_owned() }
 }
 
 /// A cell: structure, liquid, scheme.
@@ -145,10 +159,15 @@ fn run_matrix(name: &str, structures: &[&'static str]) -> (PathBuf, Vec<Cell>, V
     (dir, cells, results)
 }
 
-/// The exported FMI 2.0 and 3.0 roll FMUs against the native `spheric_roll`.
+/// The exported FMI 2.0 and 3.0 roll FMUs against the native `spheric_roll`, and both
+/// sides with their inputs held (`coupling.input_derivatives = false`).
 #[test]
 fn exported_roll_fmus_with_every_liquid_and_scheme() {
-    check_matrix("matrix-exported", &["spheric_roll", "fmu2", "fmu3"], &[("fmu2", "spheric_roll"), ("fmu3", "spheric_roll")]);
+    check_matrix(
+        "matrix-exported",
+        &["spheric_roll", "spheric_roll_held", "fmu2", "fmu3", "fmu3_held"],
+        &[("fmu2", "spheric_roll"), ("fmu3", "spheric_roll"), ("fmu3_held", "spheric_roll_held")],
+    );
 }
 
 /// The PythonFMU roll against its native twin `linear_roll`.
@@ -195,7 +214,7 @@ fn check_matrix(name: &str, structures: &[&'static str], twins: &[(&str, &str)])
     for &(row, twin) in twins {
         for l in LIQUIDS {
             for k in SCHEMES {
-                let (Outcome::Ran { t: ta, phi: a }, Outcome::Ran { t: tb, phi: b }) = (get(row, l, k), get(twin, l, k)) else {
+                let (Outcome::Ran { t: ta, phi: a, stderr }, Outcome::Ran { t: tb, phi: b, .. }) = (get(row, l, k), get(twin, l, k)) else {
                     // A refused PythonFMU cell: its twin ran, the refusal was checked above.
                     report.push_str(&format!("{row:>10} vs {twin:<12} {l:>16} {k:>17}: refused\n"));
                     continue;
@@ -208,9 +227,28 @@ fn check_matrix(name: &str, structures: &[&'static str], twins: &[(&str, &str)])
                 let moment_varies = l != "none";
                 let held_differs = moment_varies && k != "explicit_parallel";
                 let exact = match row {
-                    "fmu2" => true,
+                    "fmu2" | "fmu3_held" => true,
                     _ => !held_differs,
                 };
+                // The note: an FMI 3.0 FMU where the scheme would ramp its input, and
+                // nowhere else (the FMI 2.0 FMU takes the ramp; the PythonFMU's note is
+                // not checked, its twin is no exact comparison).
+                match row {
+                    "fmu3" => assert_eq!(stderr.contains(NOTE), held_differs, "{row}/{l}/{k}: note on stderr: {stderr}"),
+                    "fmu2" | "fmu3_held" => assert!(!stderr.contains(NOTE), "{row}/{l}/{k}: a note where no input derivatives are lost: {stderr}"),
+                    _ => {}
+                }
+                if let (true, Some(Outcome::Ran { t: tr, phi: ramped, .. })) = (row == "fmu3_held", cells.iter().position(|c| *c == ("spheric_roll", l, k)).map(|i| &results[i])) {
+                    // The switch is seen: where the FMI 3.0 FMU differs from the ramped
+                    // native roll, so does the held one.
+                    let dr = max_diff(tr, ramped, tb, b);
+                    report.push_str(&format!("{:>10} vs {:<12} {l:>16} {k:>17}: max |dphi| = {dr:.3e} rad (held vs ramped)\n", "held", "spheric_roll"));
+                    if held_differs {
+                        assert!(dr > 1e-9, "liquid {l}, scheme {k}: holding the inputs changed the native roll by only {dr:e} rad");
+                    } else {
+                        assert!(dr <= 1e-12, "liquid {l}, scheme {k}: nothing to hold, yet held and ramped differ by {dr:e} rad");
+                    }
+                }
                 report.push_str(&format!("{row:>10} vs {twin:<12} {l:>16} {k:>17}: max |dphi| = {d:.3e} rad (peak {peak:.3e})\n"));
                 assert!(peak > 1e-4, "{twin}/{l}/{k}: the roll hardly moves (peak {peak:e} rad); the comparison would be empty");
                 if exact {

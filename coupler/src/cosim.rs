@@ -26,6 +26,12 @@
 //! gets the linear ramp between them; any other gets the end value, held. With the
 //! constant predictor, a lagged input is therefore held at its start value.
 //!
+//! [`CoSimulation::set_input_derivatives`]`(false)` passes no input derivatives to any
+//! component: every one gets the end value, held, as a component that cannot take
+//! derivatives does (an FMI 3.0 FMU, or a master that holds its inputs over a step).
+//! A native run so configured and one with such an FMU in a slot compute the same
+//! numbers.
+//!
 //! # Initialisation
 //!
 //! [`CoSimulation::initialize`] follows the FMI protocol for any order of the
@@ -167,6 +173,7 @@ pub struct CoSimulation {
     fed: Vec<f64>,
     work_ports: Option<(usize, usize)>,
     work: f64,
+    input_derivatives: bool,
     t: f64,
     dt: f64,
     step_index: u64,
@@ -210,6 +217,7 @@ impl CoSimulation {
             fed: Vec::new(),
             work_ports: None,
             work: 0.0,
+            input_derivatives: true,
             t: t0,
             dt,
             step_index: 0,
@@ -226,6 +234,36 @@ impl CoSimulation {
     /// The predictor.
     pub fn predictor(&self) -> Predictor {
         self.predictor
+    }
+
+    /// Whether inputs that change over a step reach the components that accept input
+    /// derivatives as a ramp (`true`, the default), or every component gets each
+    /// input's end value, held over the step (`false`), as one that accepts no
+    /// derivatives does.
+    pub fn set_input_derivatives(&mut self, on: bool) {
+        self.input_derivatives = on;
+    }
+
+    /// Whether input derivatives are passed (see [`CoSimulation::set_input_derivatives`]).
+    pub fn input_derivatives(&self) -> bool {
+        self.input_derivatives
+    }
+
+    /// Whether this scheme would pass input derivatives to component `index` (in
+    /// system order) if it accepted them: derivatives are on and one of its inputs can
+    /// change over a step (it is fed by a component that steps before it, or by a
+    /// prediction other than the constant one, or by the iterates of the implicit
+    /// scheme). False for an index out of range.
+    pub fn would_pass_input_derivatives(&self, index: usize) -> bool {
+        if !self.input_derivatives {
+            return false;
+        }
+        let implicit = matches!(self.scheme, Scheme::Implicit(_));
+        self.system
+            .connections()
+            .iter()
+            .zip(&self.lagged)
+            .any(|(c, &lagged)| c.to.component == index && (!lagged || implicit || self.predictor != Predictor::Constant))
     }
 
     /// Lets component `name` take `n` internal steps per coupling step (multirate).
@@ -475,8 +513,9 @@ impl CoSimulation {
             }
             let m = self.substeps[i];
             let h = dt / m as f64;
+            let pass = self.input_derivatives;
             let comp = self.system.component_mut(i);
-            let ramp = comp.accepts_input_derivatives();
+            let ramp = pass && comp.accepts_input_derivatives();
             for j in 0..m {
                 for &(vr, v0, v1) in &inputs {
                     if ramp {
