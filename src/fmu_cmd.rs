@@ -12,8 +12,54 @@ use slosh_coupler::Component;
 use slosh_fmu::export::FmiVersion;
 use slosh_structure::{RollParams, SphericRoll, StructureComponent, TableColumns, Tabulated};
 
-/// The measured record shipped inside the FMU, relative to the repository.
-const RECORD: &str = "cases/data/spheric9_T1-94_A100mm.csv";
+/// The measured record shipped inside the roll FMU by default, built into the
+/// program (so that an installed `slosh` needs no copy of the repository).
+const RECORD: &[u8] = include_bytes!("../cases/data/spheric9_T1-94_A100mm.csv");
+/// Its file name.
+const RECORD_FILE: &str = "spheric9_T1-94_A100mm.csv";
+
+/// The FMU libraries the program carries: the bytes of `libslosh_roll_fmu.so` and
+/// `libslosh_liquid_fmu.so` as Cargo built them with the program (`src/main.rs` embeds
+/// them), so that a copied or installed program exports FMUs with nothing beside it.
+#[derive(Clone, Copy)]
+pub struct Libraries {
+    /// The roll FMU's library.
+    pub roll: &'static [u8],
+    /// The liquid FMUs' library.
+    pub liquid: &'static [u8],
+}
+
+/// A file to pack (a library, the record): the one the command line names, or the
+/// embedded one written to a temporary folder (kept while this lives).
+struct LibraryFile {
+    path: PathBuf,
+    /// The temporary folder of an embedded library, removed on drop.
+    _dir: Option<Box<dyn std::any::Any>>,
+}
+
+fn library_file(lib: Option<&Path>, embedded: &[u8], file: &str) -> Result<LibraryFile> {
+    match lib {
+        Some(l) => Ok(LibraryFile { path: l.to_path_buf(), _dir: None }),
+        None => {
+            let (dir, path) = slosh_fmu::export::write_embedded_file(embedded, file).map_err(|e| anyhow::anyhow!("fmu export: {e}"))?;
+            Ok(LibraryFile { path, _dir: Some(Box::new(dir)) })
+        }
+    }
+}
+
+/// Refuses to write over the FMUs `names` of an earlier export in `out` without `--overwrite`.
+fn refuse_earlier_export(out: &Path, names: &[String], overwrite: bool) -> Result<()> {
+    let there: Vec<&str> = names.iter().filter(|n| out.join(n).exists()).map(|n| n.as_str()).collect();
+    if !there.is_empty() && !overwrite {
+        anyhow::bail!(
+            "fmu export: the folder `{}` already holds {} from an earlier export: pass --overwrite to replace {}, or choose another --out",
+            out.display(),
+            there.join(" and "),
+            if there.len() == 1 { "it" } else { "them" }
+        );
+    }
+    Ok(())
+}
 
 /// The slot whose component `slosh fmu export` writes as an FMU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -27,16 +73,19 @@ pub enum Slot {
 /// `slosh fmu` subcommands.
 #[derive(Subcommand)]
 pub enum FmuCommand {
-    /// Write RollSdof.fmu (FMI 2.0) and RollSdof-fmi3.fmu (FMI 3.0): the SPHERIC roll
-    /// model as a co-simulation FMU.
+    /// Write the roll model's FMUs, or with `--slot fluid CASE.json` the case's liquid's.
     ///
-    /// The FMU's library is the workspace's `libslosh_roll_fmu.so`, which Cargo builds
-    /// with `slosh` and leaves next to it (target/<profile>/ or its deps/).
+    /// Without a case: RollSdof.fmu (FMI 2.0) and RollSdof-fmi3.fmu (FMI 3.0), the
+    /// SPHERIC roll model as a co-simulation FMU.
     ///
-    /// With `--slot fluid CASE.json`: write SloshLiquid.fmu (FMI 2.0) and
-    /// SloshLiquid-fmi3.fmu (FMI 3.0), the case's liquid (SPH in 2D or 3D, linear
-    /// sloshing, shallow water or the rigid liquid) as a co-simulation FMU, its settings
-    /// under resources/; the library is `libslosh_liquid_fmu.so`, found the same way.
+    /// With `--slot fluid CASE.json`: SloshLiquid.fmu (FMI 2.0) and SloshLiquid-fmi3.fmu
+    /// (FMI 3.0), the case's liquid (SPH in 2D or 3D, linear sloshing, shallow water or
+    /// the rigid liquid) as a co-simulation FMU, its settings under resources/, the
+    /// case's start, end and coupling step as its default experiment.
+    ///
+    /// The FMU libraries (`libslosh_roll_fmu.so`, `libslosh_liquid_fmu.so`) are built
+    /// into this program, so a copied or installed `slosh` exports them as well. An
+    /// earlier export in the folder is replaced only with `--overwrite`.
     Export {
         /// The case whose liquid to export (with `--slot fluid`).
         case: Option<PathBuf>,
@@ -46,9 +95,12 @@ pub enum FmuCommand {
         /// Folder to write the FMUs into.
         #[arg(long)]
         out: PathBuf,
-        /// The FMU library [default: found next to this program].
+        /// The FMU library to pack [default: the one built into this program].
         #[arg(long)]
         lib: Option<PathBuf>,
+        /// Replace the FMUs of an earlier export in the folder.
+        #[arg(long)]
+        overwrite: bool,
         /// The mass-motion record shipped under resources/ [default: the measured SPHERIC record] (structure only).
         #[arg(long)]
         table: Option<PathBuf>,
@@ -65,37 +117,33 @@ pub enum FmuCommand {
         /// Timed runs of each; the fastest counts.
         #[arg(long, default_value_t = 5)]
         repeats: usize,
-        /// The FMU library [default: found next to this program].
+        /// The roll FMU's library [default: the one built into this program].
         #[arg(long)]
         lib: Option<PathBuf>,
     },
 }
 
-fn default_record() -> PathBuf {
-    let here = PathBuf::from(RECORD);
-    if here.is_file() {
-        here
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(RECORD)
-    }
+/// The built-in measured record as a file (kept while the returned value lives).
+fn default_record() -> Result<LibraryFile> {
+    library_file(None, RECORD, RECORD_FILE)
 }
 
-/// Runs a `slosh fmu` subcommand.
-pub fn run(cmd: FmuCommand) -> Result<()> {
+/// Runs a `slosh fmu` subcommand with the program's FMU libraries `libs`.
+pub fn run(cmd: FmuCommand, libs: &Libraries) -> Result<()> {
     match cmd {
-        FmuCommand::Export { case, slot: Slot::Fluid, out, lib, table, overrides } => {
+        FmuCommand::Export { case, slot: Slot::Fluid, out, lib, overwrite, table, overrides } => {
             if table.is_some() {
                 anyhow::bail!("fmu export: --table is the roll model's mass-motion record; a liquid FMU takes its settings from the case");
             }
             let Some(case) = case else {
                 anyhow::bail!("fmu export --slot fluid: give the case whose liquid to export (slosh fmu export CASE.json --slot fluid --out DIR)");
             };
-            for path in export_liquid(&case, &overrides, lib.as_deref(), &out)? {
+            for path in export_liquid(&case, &overrides, lib.as_deref(), libs.liquid, &out, overwrite)? {
                 println!("{}", path.display());
             }
             Ok(())
         }
-        FmuCommand::Export { case, slot: Slot::Structure, out, lib, table, overrides } => {
+        FmuCommand::Export { case, slot: Slot::Structure, out, lib, overwrite, table, overrides } => {
             if let Some(c) = case {
                 anyhow::bail!(
                     "fmu export: {}: the roll FMU is not exported from a case (its settings are FMU parameters); to export the case's liquid add --slot fluid",
@@ -105,11 +153,14 @@ pub fn run(cmd: FmuCommand) -> Result<()> {
             if !overrides.is_empty() {
                 anyhow::bail!("fmu export: --set needs a case (with --slot fluid)");
             }
-            let lib = match lib {
-                Some(l) => l,
-                None => slosh_fmu::export::find_roll_library()?,
+            let names = [format!("{}.fmu", slosh_fmu::roll::MODEL_IDENTIFIER), format!("{}-fmi3.fmu", slosh_fmu::roll::MODEL_IDENTIFIER)];
+            refuse_earlier_export(&out, &names, overwrite)?;
+            let lib = library_file(lib.as_deref(), libs.roll, slosh_fmu::export::LIBRARY_FILE)?;
+            let record = match table {
+                Some(t) => LibraryFile { path: t, _dir: None },
+                None => default_record()?,
             };
-            let table = table.unwrap_or_else(default_record);
+            let table = record.path.clone();
             // The FMU reads the table at initialisation: one it would refuse there (a
             // missing column, a time that does not increase, a value that is not a
             // number) is refused here, naming the file and the line. A file that cannot
@@ -120,21 +171,23 @@ pub fn run(cmd: FmuCommand) -> Result<()> {
             for v in [FmiVersion::V2, FmiVersion::V3] {
                 // The error names the file at fault (the library, the table or the output
                 // folder) and the OS's reason once.
-                let path = slosh_fmu::export::write_roll_fmu_version(&lib, &table, &out, v)
+                let path = slosh_fmu::export::write_roll_fmu_version(&lib.path, &table, &out, v)
                     .map_err(|e| anyhow::anyhow!("fmu export: {e}"))?;
                 println!("{}", path.display());
             }
             Ok(())
         }
-        FmuCommand::Bench { steps, repeats, lib } => bench(steps, repeats.max(1), lib),
+        FmuCommand::Bench { steps, repeats, lib } => bench(steps, repeats.max(1), lib, libs),
     }
 }
 
-/// Writes the FMI 2.0 and 3.0 FMUs of the liquid of the case at `case_path` into `out`;
-/// returns their paths. Refused, naming the case and the reason, before anything is
-/// written: a case without a liquid of its own (none, a moment table, an FMU), a case
-/// the program would refuse, a liquid that does not build.
-pub fn export_liquid(case_path: &Path, overrides: &[String], lib: Option<&Path>, out: &Path) -> Result<Vec<PathBuf>> {
+/// Writes the FMI 2.0 and 3.0 FMUs of the liquid of the case at `case_path` into `out`
+/// from the library file `lib`, or else the library bytes `embedded`; returns their
+/// paths. Refused, naming the case and the reason, before anything is written: a case
+/// without a liquid of its own (none, a moment table, an FMU), a case the program
+/// would refuse, a liquid that does not build, an earlier export in `out` without
+/// `overwrite`.
+pub fn export_liquid(case_path: &Path, overrides: &[String], lib: Option<&Path>, embedded: &[u8], out: &Path, overwrite: bool) -> Result<Vec<PathBuf>> {
     let case = crate::case::Case::load_with(case_path, overrides)?;
     let spec = crate::build::liquid_spec(&case)?.ok_or_else(|| {
         anyhow::anyhow!(
@@ -150,15 +203,15 @@ pub fn export_liquid(case_path: &Path, overrides: &[String], lib: Option<&Path>,
     let experiment = (case.start_time, case.end_time, case.coupling.dt);
     let description = slosh_liquid_fmu::description(&spec, experiment).map_err(|e| anyhow::anyhow!("fmu export --slot fluid: {}: {e}", case_path.display()))?;
     let bytes = spec.encode()?;
-    let lib = match lib {
-        Some(l) => l.to_path_buf(),
-        None => slosh_fmu::export::find_library(slosh_liquid_fmu::LIBRARY_FILE, "the liquid FMU's")?,
-    };
+    let names = [format!("{}.fmu", slosh_liquid_fmu::MODEL_IDENTIFIER), format!("{}-fmi3.fmu", slosh_liquid_fmu::MODEL_IDENTIFIER)];
+    refuse_earlier_export(out, &names, overwrite)?;
+    let lib_file = library_file(lib, embedded, slosh_liquid_fmu::LIBRARY_FILE)?;
+    let lib = &lib_file.path;
     if !lib.is_file() {
         anyhow::bail!("fmu export: {}: the FMU library does not exist", lib.display());
     }
-    slosh_fmu::check_library(&lib).map_err(|e| anyhow::anyhow!("fmu export: {e}"))?;
-    let binary = slosh_fmu::export::stripped_library(&lib)?;
+    slosh_fmu::check_library(lib).map_err(|e| anyhow::anyhow!("fmu export: {e}"))?;
+    let binary = slosh_fmu::export::stripped_library(lib)?;
     std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("fmu export: {}: {e}", out.display()))?;
     let version = env!("CARGO_PKG_VERSION");
     let about = format!(
@@ -193,12 +246,12 @@ fn time_steps(c: &mut dyn Component, steps: usize, dt: f64) -> Result<(f64, f64)
     Ok((t0.elapsed().as_secs_f64() / steps as f64, phi))
 }
 
-fn bench(steps: usize, repeats: usize, lib: Option<PathBuf>) -> Result<()> {
-    let lib = match lib {
-        Some(l) => l,
-        None => slosh_fmu::export::find_roll_library()?,
-    };
-    let record = default_record();
+fn bench(steps: usize, repeats: usize, lib: Option<PathBuf>, libs: &Libraries) -> Result<()> {
+    let shown = lib.as_ref().map(|l| l.display().to_string()).unwrap_or_else(|| "built into slosh".into());
+    let lib_file = library_file(lib.as_deref(), libs.roll, slosh_fmu::export::LIBRARY_FILE)?;
+    let lib = lib_file.path.clone();
+    let record_file = default_record()?;
+    let record = record_file.path.clone();
     let dir = std::env::temp_dir().join(format!("slosh-fmu-bench-{}", std::process::id()));
     let fmu_path = slosh_fmu::export::write_roll_fmu(&lib, &record, &dir)?;
     let dt = 1e-3;
@@ -229,7 +282,7 @@ fn bench(steps: usize, repeats: usize, lib: Option<PathBuf>) -> Result<()> {
         "fmu_us_per_step": best_fmu * 1e6,
         "fmu_over_native": best_fmu / best_native,
         "final_phi_rad": phi_native,
-        "library": lib,
+        "library": shown,
     });
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())

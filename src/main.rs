@@ -10,6 +10,13 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+/// The FMU libraries, embedded at build time (see src/embed_fmu_libraries.rs), so that
+/// a copied or installed `slosh` exports its FMUs with nothing beside it.
+const FMU_LIBRARIES: fmu_cmd::Libraries = fmu_cmd::Libraries {
+    roll: include_bytes!(concat!(env!("SLOSH_FMU_LIBRARY_DIR"), "/libslosh_roll_fmu.so")),
+    liquid: include_bytes!(concat!(env!("SLOSH_FMU_LIBRARY_DIR"), "/libslosh_liquid_fmu.so")),
+};
+
 #[derive(Parser)]
 #[command(name = "slosh", version, about = "Co-simulation of a rolling sloshing tank (SPHERIC Test 9)")]
 struct Cli {
@@ -319,7 +326,13 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// FMI: export the roll model as an FMU.
+    /// FMI: export the roll model, or a case's liquid, as FMI 2.0 and 3.0 FMUs; time the roll FMU.
+    ///
+    /// `slosh fmu export --out DIR` writes the roll model's FMUs (RollSdof.fmu,
+    /// RollSdof-fmi3.fmu); `slosh fmu export CASE.json --slot fluid --out DIR` those of
+    /// the case's liquid (SloshLiquid.fmu, SloshLiquid-fmi3.fmu: SPH in 2D or 3D, linear
+    /// sloshing, shallow water or the rigid liquid). The FMU libraries are part of this
+    /// program: nothing else needs to be installed.
     Fmu {
         #[command(subcommand)]
         command: fmu_cmd::FmuCommand,
@@ -587,6 +600,6 @@ fn real_main() -> Result<bool> {
             print!("{report}");
             Ok(true)
         }
-        Command::Fmu { command } => fmu_cmd::run(command).map(|()| true),
+        Command::Fmu { command } => fmu_cmd::run(command, &FMU_LIBRARIES).map(|()| true),
     }
 }

@@ -161,22 +161,102 @@ fn the_fmi3_fmu_and_its_import_speak_fmi3() {
     assert!(doc2.contains("FMI 2.0") && doc2.contains("fmi2SetRealInputDerivatives"));
 }
 
-/// The library inside the exported FMUs has no debug information: well under the
-/// unstripped library Cargo built (16 MB in release with `debug = 1`), under 4 MB.
+/// The library inside the exported FMUs has no debug information: under 4 MB (the
+/// library with it is 16 MB in release with `debug = 1`; Cargo now builds the FMU
+/// libraries without it, `strip = "debuginfo"` in their profiles, and the exporter
+/// strips whatever `--lib` gives it).
 #[test]
 fn the_exported_library_is_stripped() {
-    let built = slosh_fmu::export::find_roll_library().ok();
     for (fmu, m) in [(exported_fmu(), "binaries/linux64/RollSdof.so"), (exported_fmu3(), "binaries/x86_64-linux/RollSdof.so")] {
         let lib = member(&fmu, m);
         println!("{m}: {} bytes", lib.len());
         assert!(lib.len() < 4_000_000, "{m} is {} bytes", lib.len());
         // (The text `.debug_info` itself stays: std's symboliser names the section.)
-        if let Some(p) = &built {
-            let full = std::fs::metadata(p).unwrap().len() as usize;
-            println!("unstripped {}: {full} bytes", p.display());
-            assert!(lib.len() * 4 < full, "{m}: {} bytes of {full}", lib.len());
+    }
+}
+
+/// The `slosh` program alone, copied into an empty folder and run there, exports the
+/// roll FMUs and a case's liquid FMUs, which fmpy validates and steps: the FMU
+/// libraries and the measured record are built into the program (it looked for
+/// `libslosh_*_fmu.so` beside itself or in `deps/`, so a copied or installed program
+/// could not export).
+#[test]
+fn a_copied_program_exports_the_fmus_with_nothing_beside_it() {
+    let dir = scratch("copied");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let exe = bin.join("slosh");
+    std::fs::copy(env!("CARGO_BIN_EXE_slosh"), &exe).unwrap();
+    assert_eq!(std::fs::read_dir(&bin).unwrap().count(), 1);
+    let case = root().join("cases/spheric9_water_linear.json");
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(&exe).args(args).current_dir(&dir).env_remove("CARGO_MANIFEST_DIR").output().unwrap();
+        assert!(o.status.success(), "copied slosh {args:?}: {}", stderr(&o));
+    };
+    run(&["fmu", "export", "--out", "roll"]);
+    run(&["fmu", "export", case.to_str().unwrap(), "--slot", "fluid", "--out", "liquid"]);
+    for fmu in ["roll/RollSdof.fmu", "roll/RollSdof-fmi3.fmu", "liquid/SloshLiquid.fmu", "liquid/SloshLiquid-fmi3.fmu"] {
+        let p = dir.join(fmu);
+        let problems: Vec<String> = serde_json::from_str(&fmpy(&["validate", p.to_str().unwrap()])).unwrap();
+        assert!(problems.is_empty(), "{fmu}: {problems:?}");
+        let out = dir.join(format!("{}.csv", fmu.replace('/', "-")));
+        fmpy(&["simulate", p.to_str().unwrap(), out.to_str().unwrap(), "0.2", "0.002"]);
+        assert!(columns(&out, &["time"])[0].len() > 100, "{fmu}: fmpy did not step it");
+    }
+    // The roll FMU carries the whole measured record, as from the repository.
+    let record = member(&dir.join("roll/RollSdof.fmu"), "resources/spheric9_T1-94_A100mm.csv");
+    assert_eq!(record, std::fs::read(root().join("cases/data/spheric9_T1-94_A100mm.csv")).unwrap());
+    // And it drives the tank: fmpy's roll from the copied program's FMU moves.
+    let out = dir.join("roll-driven.csv");
+    fmpy(&["simulate", dir.join("roll/RollSdof.fmu").to_str().unwrap(), out.to_str().unwrap(), "3", "0.001"]);
+    let phi = &columns(&out, &["phi"])[0];
+    assert!(phi.iter().any(|p| p.abs() > 0.01), "the roll FMU of the copied program does not roll");
+}
+
+/// `fmu export` into a folder that holds an earlier export asks for `--overwrite`
+/// (it replaced the FMUs silently, where `run` asks), and leaves the earlier FMUs as
+/// they were; with `--overwrite` it replaces them. For the roll and the liquid FMUs.
+#[test]
+fn fmu_export_over_an_earlier_export_asks_for_overwrite() {
+    let dir = scratch("overwrite");
+    let case = root().join("cases/spheric9_water_linear.json");
+    let roll = |extra: &[&str]| slosh().args(["fmu", "export", "--out"]).arg(dir.join("roll")).args(extra).output().unwrap();
+    let liquid = |extra: &[&str]| {
+        slosh().args(["fmu", "export"]).arg(&case).args(["--slot", "fluid", "--out"]).arg(dir.join("liquid")).args(extra).output().unwrap()
+    };
+    for (export, files) in [(&roll as &dyn Fn(&[&str]) -> Output, ["roll/RollSdof.fmu", "roll/RollSdof-fmi3.fmu"]), (&liquid, ["liquid/SloshLiquid.fmu", "liquid/SloshLiquid-fmi3.fmu"])] {
+        let o = export(&[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        // Mark the earlier export, to see whether it is replaced.
+        for f in files {
+            std::fs::write(dir.join(f), b"earlier").unwrap();
+        }
+        let o = export(&[]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert!(e.contains("--overwrite") && e.contains(files[0].split('/').nth(1).unwrap()) && e.contains("earlier export"), "{e}");
+        for f in files {
+            assert_eq!(std::fs::read(dir.join(f)).unwrap(), b"earlier", "{f} was replaced without --overwrite");
+        }
+        let o = export(&["--overwrite"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        for f in files {
+            assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 100_000, "{f} was not replaced with --overwrite");
         }
     }
+}
+
+/// `slosh fmu --help` speaks of the liquid FMUs as well as of the roll FMU (it spoke of
+/// the roll model only), and `slosh fmu export --help` of `--slot fluid` and `--overwrite`.
+#[test]
+fn fmu_help_speaks_of_the_liquid_fmus() {
+    let o = slosh().args(["fmu", "--help"]).output().unwrap();
+    let h = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    assert!(h.contains("liquid") && h.contains("SloshLiquid.fmu") && h.contains("RollSdof.fmu"), "{h}");
+    let o = slosh().args(["fmu", "export", "--help"]).output().unwrap();
+    let h = String::from_utf8_lossy(&o.stdout);
+    assert!(h.contains("--slot fluid") && h.contains("--overwrite") && h.contains("built into this program"), "{h}");
 }
 
 /// `fmu export` checks its library for the FMI functions (it packed any file), and its

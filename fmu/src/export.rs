@@ -5,8 +5,9 @@
 //!
 //! The library is the cdylib of the workspace crate `slosh-roll-fmu`
 //! (`libslosh_roll_fmu.so`). Cargo builds it together with the `slosh` program, which
-//! depends on that crate, so it lies next to the program (`target/<profile>/` or its
-//! `deps/` folder); [`find_roll_library`] looks there.
+//! depends on that crate and embeds it (see `slosh fmu export`); it also lies next to
+//! the program in the build folder (`target/<profile>/` or its `deps/` folder), where
+//! [`find_roll_library`] looks for it (the tests use that).
 
 use std::path::{Path, PathBuf};
 
@@ -59,6 +60,16 @@ pub fn find_library(file: &str, what: &str) -> Result<PathBuf, FmuError> {
             c.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         ),
     })
+}
+
+/// Bytes embedded in a program (`slosh` carries the FMU libraries and the measured
+/// record) written to `file` in a new temporary folder, for the exporter, which reads
+/// and checks files; the folder goes when the returned guard is dropped.
+pub fn write_embedded_file(bytes: &[u8], file: &str) -> Result<(tempfile::TempDir, PathBuf), FmuError> {
+    let dir = tempfile::Builder::new().prefix("slosh-fmu-lib-").tempdir().map_err(io(Path::new(file)))?;
+    let path = dir.path().join(file);
+    std::fs::write(&path, bytes).map_err(io(&path))?;
+    Ok((dir, path))
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FmuError + '_ {
