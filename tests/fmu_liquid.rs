@@ -61,6 +61,24 @@ fn compare(native: &Path, fmpy: &Path) -> (f64, usize, f64) {
     (worst, n[0].len(), peak)
 }
 
+/// A copy of `case` in `dir` whose tank is driven as the exported roll FMU drives it:
+/// by the measured record at its own period (the SPHERIC cases play it at the period
+/// estimated for their liquid, `structure.mass_motion.period`, since 6509b59, which the
+/// roll FMU has no parameter for), the record named by its full path.
+fn driven_as_recorded(case: &Path, dir: &Path) -> PathBuf {
+    let mut doc = json(case);
+    let mm = doc["structure"]["mass_motion"].as_object_mut().unwrap();
+    mm.remove("period");
+    mm.insert("file".into(), serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv")));
+    if doc["reference"].is_object() {
+        doc["reference"]["file"] = serde_json::json!(root().join("cases/data/spheric9_T1-94_A100mm.csv"));
+    }
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join(case.file_name().unwrap());
+    std::fs::write(&p, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    p
+}
+
 const COARSE_SPH: &str = r#"fluid.resolution={"particles_across_depth": 8}"#;
 
 /// fmpy validate finds nothing in the FMI 2.0 and 3.0 FMU of every liquid model: SPH in
@@ -104,7 +122,7 @@ fn fmpy_validates_the_fmus_of_every_liquid() {
 #[test]
 fn fmpy_master_with_the_linear_sloshing_fmu_matches_slosh_run() {
     let dir = scratch("linear");
-    let case = root().join("cases/spheric9_water_linear.json");
+    let case = driven_as_recorded(&root().join("cases/spheric9_water_linear.json"), &dir);
     let (liquid, _) = export_liquid(&case, &dir.join("fmu"), &[]);
     let roll = exported_fmu();
     let explicit = ["coupling.predictor=\"constant\"", "end_time=10"];
@@ -136,7 +154,7 @@ fn fmpy_master_with_the_linear_sloshing_fmu_matches_slosh_run() {
 #[test]
 fn fmpy_master_with_the_coarse_sph_fmu_matches_slosh_run() {
     let dir = scratch("sph");
-    let case = root().join("cases/spheric9_water.json");
+    let case = driven_as_recorded(&root().join("cases/spheric9_water.json"), &dir);
     let (liquid, _) = export_liquid(&case, &dir.join("fmu"), &[COARSE_SPH]);
     let native = run_with(&case, &dir.join("native"), &[COARSE_SPH, "coupling.predictor=\"constant\"", "end_time=0.5"]);
     let f = master(&exported_fmu(), &liquid, &dir.join("explicit.csv"), &["--end", "0.5", "--dt", "0.002", "--scheme", "explicit"]);
