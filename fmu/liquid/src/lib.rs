@@ -44,9 +44,13 @@ pub struct LiquidModel {
 /// One instance of a liquid FMU.
 pub type LiquidSlave = ComponentSlave<LiquidModel>;
 
+/// A liquid FMU's interface: its variables for the slave `(name, value reference,
+/// causality, start)`, the same for the description, and whether it takes input derivatives.
+type Interface = (Vec<(String, u32, Causality, Option<f64>)>, Vec<RealVariable>, bool);
+
 /// The variables of the component a spec builds, with the start values of its inputs
 /// (0) and parameters (the spec's values).
-fn interface(spec: &LiquidSpec) -> R<(Vec<(String, u32, Causality, Option<f64>)>, Vec<RealVariable>, bool)> {
+fn interface(spec: &LiquidSpec) -> R<Interface> {
     let mut c = spec.build("fluid", 0.0, None).map_err(|e| SlaveError::error(format!("the liquid of resources/{SPEC_RESOURCE} cannot be built: {e}")))?;
     let mut short = Vec::new();
     let mut long = Vec::new();
