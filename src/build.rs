@@ -144,7 +144,7 @@ pub fn liquid_spec(case: &Case) -> Result<Option<LiquidSpec>> {
             config.phi_fill = initial_phi(case)?;
             Some(LiquidSpec::Sph {
                 config,
-                dimension: *dimension as u8,
+                dimension: *dimension,
                 wall_reach: *wall_reach,
                 threads: *threads,
                 settling_time: *settling_time,
