@@ -192,15 +192,45 @@ pub fn fluid(case: &Case) -> Result<Option<Box<dyn Component>>> {
     fluid_in(case, None)
 }
 
+/// Components of a caller's own for the slots of a case (a Python model, say): a slot
+/// filled here takes this component instead of the one the case describes, which is not
+/// built (a fluid given for a case without one adds it). Each must carry its slot's
+/// instance name ([`STRUCTURE`], [`FLUID`]).
+#[derive(Default)]
+pub struct Slots {
+    /// The structure slot's component.
+    pub structure: Option<Box<dyn Component>>,
+    /// The fluid slot's component.
+    pub fluid: Option<Box<dyn Component>>,
+}
+
 /// Builds the whole system, with the run's output folder for snapshots: fluid first
 /// (so that the staggered scheme feeds the structure the fluid's new moment), then the
 /// structure, then the connections.
 pub fn system_in(case: &Case, out: Option<&std::path::Path>) -> Result<System> {
+    system_with(case, out, Slots::default())
+}
+
+/// As [`system_in`], with the components of `slots` in their slots.
+pub fn system_with(case: &Case, out: Option<&std::path::Path>, slots: Slots) -> Result<System> {
     let mut sys = System::new();
-    if let Some(f) = fluid_in(case, out)? {
+    for (slot, c) in [(FLUID, &slots.fluid), (STRUCTURE, &slots.structure)] {
+        if let Some(c) = c {
+            anyhow::ensure!(c.instance_name() == slot, "the component given for the {slot} slot is named `{}`, not `{slot}`", c.instance_name());
+        }
+    }
+    let fluid = match slots.fluid {
+        Some(f) => Some(f),
+        None => fluid_in(case, out)?,
+    };
+    if let Some(f) = fluid {
         sys.add(f)?;
     }
-    let si = sys.add(structure(case)?)?;
+    let structure = match slots.structure {
+        Some(s) => s,
+        None => structure(case)?,
+    };
+    let si = sys.add(structure)?;
     // The run records the roll angle from `structure.phi`: without it every sample
     // would be NaN, so a structure without a real output `phi` is refused here.
     let s = &sys.components()[si];
@@ -268,7 +298,12 @@ pub fn cosimulation(case: &Case) -> Result<CoSimulation> {
 
 /// As [`cosimulation`], with the run's output folder for the fluid's snapshots.
 pub fn cosimulation_in(case: &Case, out: Option<&std::path::Path>) -> Result<CoSimulation> {
-    let system = system_in(case, out)?;
+    cosimulation_with(case, out, Slots::default())
+}
+
+/// As [`cosimulation_in`], with the components of `slots` in their slots.
+pub fn cosimulation_with(case: &Case, out: Option<&std::path::Path>, slots: Slots) -> Result<CoSimulation> {
+    let system = system_with(case, out, slots)?;
     let mut sim = CoSimulation::new(system, scheme(case), case.start_time, case.coupling.dt).context("coupling")?;
     sim.set_predictor(case.coupling.predictor);
     for (name, n) in &case.coupling.substeps {

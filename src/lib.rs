@@ -14,6 +14,8 @@
 //!   the studies made of runs; [`reference`], [`plot`], [`moment_plot`], [`vv`]: their
 //!   figures; [`limits`]: what a run will cost; [`bench`]: the solver's speed;
 //!   [`fmu_cmd`]: FMU export.
+//! - [`embed`]: the library as another program embeds it (the Python package): cases
+//!   from JSON documents, runs in memory with components of the caller's in the slots.
 //!
 //! ```no_run
 //! let case = slosh::case::Case::load_with(std::path::Path::new("cases/spheric9_water_linear.json"), &[])?;
@@ -32,6 +34,7 @@ pub mod benchmark;
 pub mod build;
 pub mod case;
 pub mod drive;
+pub mod embed;
 pub mod fmu_cmd;
 pub mod identify;
 pub mod limits;

@@ -52,7 +52,7 @@ pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 pub struct RunResult {
     /// The summary.
     pub summary: serde_json::Value,
-    /// The output folder.
+    /// The output folder (empty for a run in memory, [`run_embedded`] without one).
     pub out: PathBuf,
     /// The run was stopped by SIGINT or SIGTERM.
     pub interrupted: bool,
@@ -324,6 +324,14 @@ pub fn run_with(case: &Case, out: &Path, opts: &RunOptions) -> Result<RunResult>
 /// Runs `case` with options, and observers of the caller's besides the run's own.
 pub fn run_observed(case: &Case, out: &Path, opts: &RunOptions, observers: &mut [&mut dyn Observer]) -> Result<RunResult> {
     execute(case, out, opts, None, observers)?.into_result()
+}
+
+/// Runs `case` with options and observers, into `out` or, without one, in memory alone
+/// (no file is written: no CSV files, summary, plots or checkpoints), with components of
+/// the caller's in the slots `slots` fills (the case builds the others): what
+/// [`crate::embed::run`] calls.
+pub fn run_embedded(case: &Case, out: Option<&Path>, opts: &RunOptions, slots: build::Slots, observers: &mut [&mut dyn Observer]) -> Result<RunResult> {
+    execute_in(case, out, opts, None, observers, slots)
 }
 
 /// Runs `case` with options; a failure after the first step is in
@@ -905,7 +913,8 @@ struct Ending {
 struct Checkpoints<'a> {
     case: &'a Case,
     opts: &'a RunOptions,
-    out: &'a Path,
+    /// The output folder (none: a run in memory, which writes no checkpoint).
+    out: Option<&'a Path>,
     run_id: &'a str,
     /// Every this many steps (u64::MAX: none but at `--until` or a signal).
     every_steps: u64,
@@ -918,8 +927,9 @@ struct Checkpoints<'a> {
 impl<'a> Checkpoints<'a> {
     /// Finds out before the run starts that every component can be checkpointed, when
     /// checkpoints (or `--until`) are asked for.
-    fn new(case: &'a Case, opts: &'a RunOptions, out: &'a Path, run_id: &'a str, resume_changes: Vec<ResumeChange>, sim: &mut CoSimulation) -> Result<Self> {
+    fn new(case: &'a Case, opts: &'a RunOptions, out: Option<&'a Path>, run_id: &'a str, resume_changes: Vec<ResumeChange>, sim: &mut CoSimulation) -> Result<Self> {
         let every_steps = match opts.checkpoint_every.or(opts.until.map(|_| f64::INFINITY)) {
+            Some(_) if out.is_none() => bail!("checkpoints (and --until) need an output folder to write them in"),
             Some(s) => {
                 let (case_file, _) = case.source.as_ref().context("checkpoints need the case file's path")?;
                 let why = if opts.checkpoint_every.is_some() { "checkpoints were asked for" } else { "--until stops with a checkpoint to resume from, asked for" };
@@ -940,7 +950,8 @@ impl<'a> Checkpoints<'a> {
         Ok(Self { case, opts, out, run_id, every_steps, case_text, resume_changes })
     }
 
-    fn write(&self, sim: &mut CoSimulation, tally: &Tally, timeseries: &CsvFile, coupling: Option<&CsvFile>, wall: Instant) -> Result<()> {
+    fn write(&self, sim: &mut CoSimulation, tally: &Tally, timeseries: Option<&CsvFile>, coupling: Option<&CsvFile>, wall: Instant) -> Result<()> {
+        let (Some(out), Some(timeseries)) = (self.out, timeseries) else { bail!("a run without an output folder writes no checkpoint") };
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
         let (ts_bytes, ts_hash) = timeseries.written()?;
         let (cp_bytes, cp_hash) = match coupling {
@@ -961,14 +972,14 @@ impl<'a> Checkpoints<'a> {
             timeseries_hash: ts_hash,
             coupling_hash: cp_hash,
         };
-        write_checkpoint(self.out, sim, self.case, self.opts, &self.case_text, &rec, self.run_id, &self.resume_changes)
+        write_checkpoint(out, sim, self.case, self.opts, &self.case_text, &rec, self.run_id, &self.resume_changes)
     }
 }
 
 /// The observers of a run: the files it writes, its record when asked for, the
 /// caller's own.
 struct Observers<'a> {
-    timeseries: TimeseriesCsv,
+    timeseries: Option<TimeseriesCsv>,
     coupling: Option<CouplingCsv>,
     others: Vec<Box<dyn Observer + 'a>>,
     /// The record and the caller's observers.
@@ -978,7 +989,9 @@ struct Observers<'a> {
 impl Observers<'_> {
     /// Calls `f` on every observer in turn, stopping at the first error.
     fn each(&mut self, mut f: impl FnMut(&mut dyn Observer) -> Result<()>) -> Result<()> {
-        f(&mut self.timeseries)?;
+        if let Some(t) = self.timeseries.as_mut() {
+            f(t)?;
+        }
         if let Some(c) = self.coupling.as_mut() {
             f(c)?;
         }
@@ -999,14 +1012,14 @@ impl Observers<'_> {
 }
 
 /// The checks and the output folder of a run, before anything is built.
-fn prepare(case: &Case, out: &Path, opts: &RunOptions, resuming: bool) -> Result<()> {
+fn prepare(case: &Case, out: Option<&Path>, opts: &RunOptions, resuming: bool) -> Result<()> {
     if !resuming {
         check_until(opts.until, case.start_time)?;
     }
     // What cannot fit is refused before anything is written.
     crate::limits::estimate(case, opts.until).enforce(opts.force)?;
     crate::case::check_tables(case)?;
-    if !resuming {
+    if let (false, Some(out)) = (resuming, out) {
         claim_folder(out, opts.overwrite)?;
     }
     Ok(())
@@ -1014,9 +1027,9 @@ fn prepare(case: &Case, out: &Path, opts: &RunOptions, resuming: bool) -> Result
 
 /// Builds and initialises the co-simulation and reads the measured roll; a failure
 /// leaves a summary.json saying so.
-fn start(case: &Case, out: &Path, run_id: &str, wall: Instant) -> Result<(CoSimulation, Option<RollHistory>)> {
+fn start(case: &Case, out: Option<&Path>, run_id: &str, wall: Instant, slots: build::Slots) -> Result<(CoSimulation, Option<RollHistory>)> {
     let started = (|| -> Result<(CoSimulation, Option<RollHistory>)> {
-        let mut sim = build::cosimulation_in(case, Some(out))?;
+        let mut sim = build::cosimulation_with(case, out, slots)?;
         sim.initialize()?;
         let reference = case.reference.as_ref().map(|r| RollHistory::load(case, r)).transpose()?;
         Ok((sim, reference))
@@ -1032,6 +1045,7 @@ fn start(case: &Case, out: &Path, run_id: &str, wall: Instant) -> Result<(CoSimu
             "error": format!("{e:#}"),
             "wall_time_s": wall.elapsed().as_secs_f64(),
         });
+        let Some(out) = out else { return Err(e.context("the run failed before its first step")) };
         write_summary(out, &summary)?;
         Err(e.context(format!("the run failed before its first step (summary in `{}`)", out.display())))
     })
@@ -1075,7 +1089,7 @@ fn step_loop(
         observers.on_step(&Step { index: step, t: rep.time, row: written.as_ref(), residual_history: &rep.residual_history, checkpoint: due })?;
         if due {
             let coupling = observers.coupling.as_ref().map(|c| &c.0);
-            match checkpoints.write(sim, tally, &observers.timeseries.0, coupling, wall) {
+            match checkpoints.write(sim, tally, observers.timeseries.as_ref().map(|t| &t.0), coupling, wall) {
                 Ok(()) => {}
                 // An interrupted run checkpoints where it can; it says so when not.
                 Err(e) if signalled => end.checkpoint_note = Some(format!("no checkpoint: {e:#}")),
@@ -1162,6 +1176,10 @@ fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: O
 }
 
 fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>, extra: &mut [&mut dyn Observer]) -> Result<RunResult> {
+    execute_in(case, Some(out), opts, restart, extra, build::Slots::default())
+}
+
+fn execute_in(case: &Case, out: Option<&Path>, opts: &RunOptions, restart: Option<Restart>, extra: &mut [&mut dyn Observer], slots: build::Slots) -> Result<RunResult> {
     let resuming = restart.is_some();
     prepare(case, out, opts, resuming)?;
     let wall = Instant::now();
@@ -1173,7 +1191,7 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
     };
     // A failure from here on (building the components, reading the tables and the
     // reference, initialising) leaves a summary.json saying so.
-    let (mut sim, reference) = start(case, out, &run_id, wall)?;
+    let (mut sim, reference) = start(case, out, &run_id, wall, slots)?;
     let reference = reference.as_ref();
     let implicit = matches!(sim.scheme(), Scheme::Implicit(_));
     // Checkpoints: every component must serialise; find out before the run starts.
@@ -1184,15 +1202,18 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
     }
     let first_step = sim.step_index() + 1;
 
-    let timeseries = CsvFile::open(out.join("timeseries.csv"), &COLUMNS, resume_rec.as_ref().map(|r| r.timeseries_bytes), true)?;
-    let coupling = if implicit {
-        Some(CouplingCsv(CsvFile::open(out.join("coupling.csv"), &COUPLING_COLUMNS, resume_rec.as_ref().map(|r| r.coupling_bytes), false)?))
-    } else {
-        None
+    let timeseries = out.map(|o| CsvFile::open(o.join("timeseries.csv"), &COLUMNS, resume_rec.as_ref().map(|r| r.timeseries_bytes), true)).transpose()?;
+    let coupling = match out {
+        Some(o) if implicit => Some(CouplingCsv(CsvFile::open(o.join("coupling.csv"), &COUPLING_COLUMNS, resume_rec.as_ref().map(|r| r.coupling_bytes), false)?)),
+        _ => None,
     };
     let probes = Probes::new(sim.system());
-    let mut others: Vec<Box<dyn Observer>> = vec![Box::new(Progress::new(opts.progress, case, sim.time(), wall)), Box::new(SummaryFile(out.to_path_buf()))];
-    if case.output.plot {
+    let mut others: Vec<Box<dyn Observer>> = vec![Box::new(Progress::new(opts.progress, case, sim.time(), wall))];
+    // In memory (no folder), the files' observers are left out.
+    if let Some(out) = out {
+        others.push(Box::new(SummaryFile(out.to_path_buf())));
+    }
+    if let (Some(out), true) = (out, case.output.plot) {
         others.push(Box::new(RollPlot { case, out: out.to_path_buf() }));
         if case.fluid.is_some() {
             let rows = if resuming { None } else { Some((Vec::new(), Vec::new())) };
@@ -1207,7 +1228,7 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
     for o in extra.iter_mut() {
         borrowed.push(&mut **o);
     }
-    let mut observers = Observers { timeseries: TimeseriesCsv(timeseries), coupling, others, borrowed };
+    let mut observers = Observers { timeseries: timeseries.map(TimeseriesCsv), coupling, others, borrowed };
 
     let mut tally = Tally::new();
     match &resume_rec {
@@ -1227,13 +1248,16 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
     }
     observers.on_finish(&Finish { summary: &summary, t: &tally.t_hist, phi_deg: &tally.phi_hist, reference })?;
     drop(observers);
-    let failure = end.failure.map(|e| e.context(format!("outputs so far are in `{}`", out.display())));
+    let failure = match out {
+        Some(out) => end.failure.map(|e| e.context(format!("outputs so far are in `{}`", out.display()))),
+        None => end.failure,
+    };
     let _ = std::io::stdout().flush();
     let (record, coupling) = match recording {
         Some(r) => (Some(r.timeseries), r.coupling),
         None => (None, None),
     };
-    Ok(RunResult { summary, out: out.to_path_buf(), interrupted: end.interrupted, record, coupling, failure })
+    Ok(RunResult { summary, out: out.map(Path::to_path_buf).unwrap_or_default(), interrupted: end.interrupted, record, coupling, failure })
 }
 
 /// Particle counts of an SPH fluid (null for other fluids).
