@@ -694,13 +694,22 @@ pub fn write_jobs(plan: &Plan, out: &Path, file: &Path) -> Result<usize> {
     Ok(n)
 }
 
+/// The `slosh` program the samples run as: `$SLOSH_PROGRAM` where set (a program that
+/// embeds the library, such as the Python package, is not `slosh` itself), else this one.
+pub fn program() -> Result<PathBuf> {
+    match std::env::var_os("SLOSH_PROGRAM") {
+        Some(p) => Ok(PathBuf::from(p)),
+        None => std::env::current_exe().context("the program's own path"),
+    }
+}
+
 /// Runs the plan's runnable samples, `jobs` at a time, each as a `slosh run` child
-/// process; a sample already run with the same spec is kept. Returns the failures.
+/// process ([`program`]); a sample already run with the same spec is kept. Returns the failures.
 pub fn run_samples(plan: &Plan, out: &Path, jobs: usize, verbose: bool) -> Result<Vec<String>> {
     let plan = absolute_plan(plan.clone());
     let out = absolute(out);
     write_plan(&plan, &out)?;
-    let exe = std::env::current_exe().context("the program's own path")?;
+    let exe = program()?;
     let todo: Vec<&Sample> = plan.samples.iter().filter(|s| s.run).collect();
     let mut queue = todo.iter().copied().filter(|s| !already_done(s, &sample_dir(&out, &s.id))).collect::<std::collections::VecDeque<_>>();
     if verbose {
