@@ -266,3 +266,18 @@ def test_to_pandas():
     rec = slosh.run(RIGID, set={"end_time": 1.0})
     df = rec.to_pandas()
     assert isinstance(df, pd.DataFrame) and list(df.columns) == rec.columns and len(df) == len(rec)
+
+
+def test_validate_returns_the_merged_study(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    v = slosh.validate(["linear"], ["water"], program=program(), out=tmp_path / "v", jobs=2)
+    rows = v["rows"]
+    assert isinstance(rows, slosh.Table) and len(rows) >= 9
+    assert set(rows["model"]) == {"linear"} and set(rows["liquid"]) == {"water"}
+    assert "max_0_30" in set(rows["quantity"])
+    assert all(s == "completed" for s in v["outcomes"]["status"])
+    assert v["measured"]["water"][1] == pytest.approx(9.25, abs=0.01)
+    on_disk = json.loads((tmp_path / "v" / "validation.json").read_text())
+    assert [r["quantity"] for r in on_disk["rows"]] == list(rows["quantity"])
+    with pytest.raises(ValueError, match="unknown name `lstm`"):
+        slosh.validate(["lstm"], ["water"], program=program())
