@@ -113,7 +113,11 @@ fn run<'py>(
     if let Some(f) = fluid {
         slots.fluid = Some(Box::new(PyComponent::new(py, FLUID, f, errors.clone())?));
     }
-    let opts = RunOptions { progress, overwrite, force, record: true, ..Default::default() };
+    // Into a folder, the case's checkpoint interval as `slosh run` takes it (a Python
+    // component's state cannot be written, so not with one); in memory, none.
+    let python = slots.structure.is_some() || slots.fluid.is_some();
+    let checkpoint_every = if out.is_some() && !python { case.output.checkpoint_every } else { None };
+    let opts = RunOptions { progress, overwrite, force, record: true, checkpoint_every, ..Default::default() };
     INTERRUPTED.store(false, Ordering::SeqCst);
     let (result, raised) = py.allow_threads(|| {
         let mut signals = Signals { last: Instant::now(), raised: None };
