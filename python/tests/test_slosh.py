@@ -42,7 +42,7 @@ RIGID_PARAMS = dict(added_inertia=2.0, mass=12.0, com_x=0.0, com_y=-0.3)
 
 def program():
     """The `slosh` program: $SLOSH_BIN, or the one Cargo built (built here if none)."""
-    if os.environ.get("SLOSH_BIN"):
+    if os.environ.get("SLOSH_BIN") and Path(os.environ["SLOSH_BIN"]).is_file():
         return os.environ["SLOSH_BIN"]
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     for p in (target / "release" / "slosh", target / "debug" / "slosh"):
