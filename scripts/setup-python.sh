@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Creates .venv with the Python packages the cross-checks need (fmpy, pythonfmu) and
-# those the Python package is built and tested with (maturin, numpy, pytest, matplotlib).
+# those the Python package is built and tested with (maturin, numpy, pytest, matplotlib, pandas).
 # Idempotent: a venv that already has them is left alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-if [ -x .venv/bin/python ] && .venv/bin/python -c "import fmpy, pythonfmu, maturin, numpy, pytest, matplotlib" 2>/dev/null; then
+if [ -x .venv/bin/python ] && .venv/bin/python -c "import fmpy, pythonfmu, maturin, numpy, pytest, matplotlib, pandas" 2>/dev/null; then
   exit 0
 fi
 "$PY" -m venv .venv
