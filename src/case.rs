@@ -142,7 +142,7 @@ fn default_substep() -> f64 {
 
 /// The structure slot.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum StructureConfig {
     /// The SPHERIC Test 9 roll model with the moving mass.
     SphericRoll {
@@ -194,7 +194,7 @@ pub enum StructureConfig {
 
 /// A prescribed roll law.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum PrescribedConfig {
     /// Held at a fixed angle.
     Fixed {
@@ -301,9 +301,8 @@ fn default_half_window() -> f64 {
 }
 
 /// The liquid: a preset name (`"water"`, `"oil"`, `"glycerin"`, SPEC values at 19 C) or
-/// explicit properties.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+/// explicit properties (`{"density": ..., "dynamic_viscosity": ...}`, no other field).
+#[derive(Clone, Debug)]
 pub enum LiquidConfig {
     /// A preset.
     Preset(String),
@@ -316,6 +315,41 @@ pub enum LiquidConfig {
     },
 }
 
+/// The explicit properties of a liquid, as the case file writes them.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CustomLiquid {
+    density: f64,
+    dynamic_viscosity: f64,
+}
+
+/// A string is a preset, an object explicit properties; written by hand (not an
+/// untagged enum) so that an unknown or misspelt property is named, with its path.
+impl<'de> Deserialize<'de> for LiquidConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = LiquidConfig;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a preset (\"water\", \"oil\", \"glycerin\") or an object {\"density\": ..., \"dynamic_viscosity\": ...}")
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> std::result::Result<LiquidConfig, E> {
+                Ok(LiquidConfig::Preset(s.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> std::result::Result<LiquidConfig, A::Error> {
+                let c = CustomLiquid::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(LiquidConfig::Custom { density: c.density, dynamic_viscosity: c.dynamic_viscosity })
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
+/// The range of liquid densities a case may give [kg/m3] (a light oil to mercury, with room).
+pub const DENSITY_RANGE: (f64, f64) = (100.0, 25_000.0);
+/// The range of dynamic viscosities a case may give [Pa s] (none to a thick syrup, with room).
+pub const VISCOSITY_RANGE: (f64, f64) = (0.0, 1000.0);
+
 impl LiquidConfig {
     /// (density, kinematic viscosity).
     pub fn properties(&self) -> Result<(f64, f64)> {
@@ -327,8 +361,11 @@ impl LiquidConfig {
                 other => bail!("`fluid.liquid` = {other:?}: unknown preset (water, oil, glycerin)"),
             },
             LiquidConfig::Custom { density, dynamic_viscosity } => {
-                check("fluid.liquid.density", *density, *density > 0.0, "must be positive")?;
-                check("fluid.liquid.dynamic_viscosity", *dynamic_viscosity, *dynamic_viscosity >= 0.0, "must not be negative")?;
+                let (d0, d1) = DENSITY_RANGE;
+                let within = |lo: f64, hi: f64| format!("must be from {} to {}", crate::num::fmt(lo), crate::num::fmt(hi));
+                check("fluid.liquid.density", *density, (d0..=d1).contains(density), &(within(d0, d1) + " kg/m3"))?;
+                let (v0, v1) = VISCOSITY_RANGE;
+                check("fluid.liquid.dynamic_viscosity", *dynamic_viscosity, (v0..=v1).contains(dynamic_viscosity), &(within(v0, v1) + " Pa s"))?;
                 (*density, dynamic_viscosity / density)
             }
         })
@@ -440,7 +477,7 @@ pub struct MassColumns {
 
 /// How the mass moves along the rail.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum MassMotionConfig {
     /// A table of t, xi, xi', xi'' (the measured record by default columns).
     Table {
@@ -482,7 +519,7 @@ pub enum MassMotionConfig {
 
 /// The fluid slot.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum FluidConfig {
     /// The SPH liquid (2D weakly-compressible SPH in the tank frame).
     Sph {
@@ -719,11 +756,12 @@ impl Default for OutputConfig {
     }
 }
 
-/// Sets `key.path=value` in a JSON document, creating objects along the path.
+/// Sets `key.path=value` in a JSON document, creating objects along the path: the value
+/// is JSON when it parses, a string when it is a bare word (`water`, `data/x.csv`), and
+/// otherwise an error naming the key.
 pub fn apply_override(doc: &mut serde_json::Value, spec: &str) -> Result<()> {
     let (key, value) = spec.split_once('=').ok_or_else(|| anyhow::anyhow!("expected KEY=VALUE"))?;
-    let value: serde_json::Value =
-        serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
+    let value = crate::case_read::override_value(key, value)?;
     let mut node = doc;
     let parts: Vec<&str> = key.split('.').collect();
     for (i, part) in parts.iter().enumerate() {
@@ -761,28 +799,50 @@ fn check(field: &str, value: f64, ok: bool, why: &str) -> Result<()> {
     Ok(())
 }
 
+/// The range of the tank's sizes (length, height, depth) a case may give [m].
+pub const SIZE_RANGE: (f64, f64) = (1e-3, 1000.0);
+/// The largest gravity a case may give [m/s2].
+pub const MAX_GRAVITY: f64 = 1000.0;
+
+/// Refuses a tank, liquid or gravity beyond the stated ranges ([`SIZE_RANGE`],
+/// [`DENSITY_RANGE`], [`VISCOSITY_RANGE`], [`MAX_GRAVITY`]; the fill positive and at most
+/// the tank's height, the axis within [`SIZE_RANGE`]'s largest size of the bottom).
+fn check_physical(tank: &TankConfig, liquid: &LiquidConfig, gravity: f64) -> Result<()> {
+    let (lo, hi) = SIZE_RANGE;
+    let size = format!("must be from {} to {} m", crate::num::fmt(lo), crate::num::fmt(hi));
+    for (name, v) in [("length", tank.length), ("height", tank.height), ("depth", tank.depth)] {
+        check(&format!("fluid.tank.{name}"), v, (lo..=hi).contains(&v), &size)?;
+    }
+    check("fluid.tank.fill", tank.fill, tank.fill > 0.0 && tank.fill <= tank.height, "must be positive and at most `fluid.tank.height`")?;
+    check("fluid.tank.axis_height", tank.axis_height, tank.axis_height.abs() <= hi, &format!("must be within {} m of the bottom", crate::num::fmt(hi)))?;
+    check("fluid.gravity", gravity, (0.0..=MAX_GRAVITY).contains(&gravity), &format!("must be from 0 to {} m/s2", crate::num::fmt(MAX_GRAVITY)))?;
+    liquid.properties()?;
+    Ok(())
+}
+
 impl Case {
     /// The case file as a JSON document with `overrides` (`KEY=VALUE`) applied, before
     /// it is read into a [`Case`] (a syntax error names the line and column).
     pub fn document(path: &Path, overrides: &[String]) -> Result<serde_json::Value> {
+        Ok(Self::text_and_document(path, overrides)?.1)
+    }
+
+    fn text_and_document(path: &Path, overrides: &[String]) -> Result<(String, serde_json::Value)> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read case file `{}`", path.display()))?;
         let mut v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         for o in overrides {
             apply_override(&mut v, o).with_context(|| format!("override `{o}`"))?;
         }
-        Ok(v)
+        Ok((text, v))
     }
 
     /// Reads a case file, applies overrides `a.b.c=VALUE` (VALUE is JSON, or a bare
-    /// string), then parses and validates it.
+    /// word as a string), then parses and validates it. An error names the field by its
+    /// path, says in words what it takes, and gives its line and column (or the override
+    /// that set it).
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self> {
-        let mut case: Case = if overrides.is_empty() {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read case file `{}`", path.display()))?;
-            serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
-        } else {
-            let v = Self::document(path, overrides)?;
-            serde_json::from_value(v).map_err(|e| anyhow::anyhow!("{} (with overrides {overrides:?}): {e}", path.display()))?
-        };
+        let (text, doc) = Self::text_and_document(path, overrides)?;
+        let mut case: Case = crate::case_read::read(path, &text, doc, overrides)?;
         case.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         case.source = Some((path.to_path_buf(), overrides.to_vec()));
         case.validate().with_context(|| format!("{}: invalid case", path.display()))?;
@@ -902,6 +962,14 @@ impl Case {
                     check("structure.motion.half_window", *half_window, *half_window > 0.0, "must be positive")?;
                 }
             }
+        }
+        if let Some(
+            FluidConfig::Sph { tank, liquid, gravity, .. }
+            | FluidConfig::LinearSloshing { tank, liquid, gravity, .. }
+            | FluidConfig::ShallowWater { tank, liquid, gravity, .. },
+        ) = &self.fluid
+        {
+            check_physical(tank, liquid, *gravity)?;
         }
         if let Some(r) = &self.reference {
             self.check_file("reference.file", &r.file)?;

@@ -31,6 +31,7 @@ pub mod bench;
 pub mod benchmark;
 pub mod build;
 pub mod case;
+pub mod case_read;
 pub mod drive;
 pub mod fmu_cmd;
 pub mod identify;

@@ -42,8 +42,88 @@ fn unknown_field_is_named_with_its_line() {
 #[test]
 fn wrong_type_is_named() {
     let d = tempfile::tempdir().unwrap();
-    let p = case_file(d.path(), "c.json", r#"{ "name": "t", "end_time": "long", "coupling": { "dt": 0.01 }, "structure": {} }"#);
-    assert_fails_with(&slosh(&["check", &p]), &["invalid type", "expected f64", "c.json"]);
+    let p = case_file(d.path(), "c.json", &empty_case(GOOD_STRUCTURE).replace("1.0", "\"long\""));
+    assert_fails_with(&slosh(&["check", &p]), &["`end_time` = \"long\" must be a number", "line 1 column 28", "c.json"]);
+}
+
+/// A shallow-water case whose liquid and cell count are `liquid` and `cells`, each on a line of its own.
+fn sw_case(liquid: &str, cells: &str) -> String {
+    format!(
+        "{{ \"name\": \"t\", \"end_time\": 0.1, \"coupling\": {{ \"dt\": 0.01 }},\n  \"structure\": {GOOD_STRUCTURE},\n  \"fluid\": {{ \"model\": \"shallow_water\",\n    \"liquid\": {liquid},\n    \"cells\": {cells} }}\n}}"
+    )
+}
+
+#[test]
+fn a_custom_liquid_refuses_unknown_fields() {
+    let d = tempfile::tempdir().unwrap();
+    // A misspelt field beside the right ones is named, not ignored.
+    let p = case_file(d.path(), "c.json", &sw_case(r#"{"density": 998, "dynamic_viscosity": 0.001, "dynamic_viscosty": 0.5}"#, "50"));
+    for cmd in ["check", "run"] {
+        assert_fails_with(&slosh(&[cmd, &p]), &["`fluid.liquid.dynamic_viscosty`: unknown field `dynamic_viscosty`", "line 4 column 60", "c.json"]);
+    }
+    // With only the misspelt field: named too, not "did not match any variant".
+    let p = case_file(d.path(), "c.json", &sw_case(r#"{"density": 998, "viscosity": 0.001}"#, "50"));
+    let out = slosh(&["check", &p]);
+    assert_fails_with(&out, &["`fluid.liquid.viscosity`: unknown field", "`dynamic_viscosity`", "line 4"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("did not match"));
+    let p = case_file(d.path(), "c.json", &sw_case(r#"{"density": 998}"#, "50"));
+    assert_fails_with(&slosh(&["check", &p]), &["`fluid.liquid`: the field `dynamic_viscosity` is missing", "line 4 column 15"]);
+}
+
+#[test]
+fn type_errors_name_the_field_in_words_at_its_line() {
+    let d = tempfile::tempdir().unwrap();
+    // In the file: at the value's own line and column, not at the closing brace.
+    let p = case_file(d.path(), "c.json", &sw_case("\"water\"", "-5"));
+    assert_fails_with(&slosh(&["check", &p]), &["line 5 column 14", "`fluid.cells` = -5 must be a whole number from 4 to 100000"]);
+    let p = case_file(d.path(), "c.json", &sw_case("\"water\"", "50"));
+    let water = "cases/spheric9_water.json";
+    for (set, words) in [
+        ("fluid.cells=1e9", "`fluid.cells` = 1e9 must be a whole number from 4 to 100000 (from `--set fluid.cells=1e9`)"),
+        ("fluid.cells=true", "`fluid.cells` = true must be a whole number from 4 to 100000"),
+        ("fluid.friction=3", "`fluid.friction` = 3"),
+    ] {
+        let out = slosh(&["check", &p, "--set", set]);
+        assert_fails_with(&out, &[words]);
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("usize"));
+    }
+    assert_fails_with(&slosh(&["check", water, "--set", "fluid.dimension=2.5"]), &["`fluid.dimension` = 2.5 must be 2 or 3"]);
+    assert_fails_with(&slosh(&["check", water, "--set", "fluid.depth_friction.enabled=1"]), &["`fluid.depth_friction.enabled` = 1 must be true or false"]);
+    assert_fails_with(&slosh(&["check", water, "--set", "fluid.model=sphx"]), &["`fluid.model`", "unknown variant `sphx`", "shallow_water"]);
+    // Inside a choice (the structure's mass motion): the whole path, at its line.
+    let text = sw_case("\"water\"", "50").replace("\"still\"", "\"still\", \"xi\": \"left\"");
+    let p2 = case_file(d.path(), "c2.json", &text);
+    assert_fails_with(&slosh(&["check", &p2]), &["line 2", "`structure.mass_motion.xi` = \"left\" must be a number"]);
+}
+
+#[test]
+fn an_override_that_is_neither_json_nor_a_bare_word_is_refused() {
+    let water = "cases/spheric9_water.json";
+    for set in ["fluid.liquid={density:1}", "fluid={", "name=two words"] {
+        let key = set.split('=').next().unwrap();
+        assert_fails_with(&slosh(&["check", water, "--set", set]), &[&format!("--set {key}="), "is not valid JSON"]);
+    }
+    // A bare word is a string, JSON is JSON.
+    let out = slosh(&["check", water, "--set", "fluid.liquid=oil", "--set", "end_time=1", "--set", r#"fluid.tank={"fill": 0.093}"#]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn physically_absurd_properties_are_refused_at_check() {
+    let water = "cases/spheric9_water_sw.json";
+    for (set, words) in [
+        (r#"fluid.liquid={"density": 1e300, "dynamic_viscosity": 0.001}"#, "`fluid.liquid.density` = 1e300: must be from 100 to 25000 kg/m3"),
+        (r#"fluid.liquid={"density": 998, "dynamic_viscosity": 1e300}"#, "`fluid.liquid.dynamic_viscosity` = 1e300: must be from 0 to 1000 Pa s"),
+        ("fluid.tank.fill=0.6", "`fluid.tank.fill` = 0.6: must be positive and at most `fluid.tank.height`"),
+        ("fluid.tank.length=1e6", "`fluid.tank.length` = 1e6: must be from 0.001 to 1000 m"),
+        ("fluid.gravity=1e9", "`fluid.gravity` = 1e9"),
+    ] {
+        assert_fails_with(&slosh(&["check", water, "--set", set]), &[words]);
+    }
+    assert_fails_with(
+        &slosh(&["check", "cases/spheric9_water.json", "--set", r#"fluid.liquid={"density": 998, "dynamic_viscosity": 1e300}"#]),
+        &["`fluid.liquid.dynamic_viscosity` = 1e300"],
+    );
 }
 
 #[test]
