@@ -169,7 +169,7 @@ pub fn markdown(table: &serde_json::Value) -> String {
 
 /// The overrides that apply to a case: those whose top-level section the case has (a
 /// fluid resolution preset does not give the empty tank a fluid).
-fn applicable_overrides(case: &Path, overrides: &[String]) -> Result<Vec<String>> {
+pub fn applicable_overrides(case: &Path, overrides: &[String]) -> Result<Vec<String>> {
     let text = std::fs::read_to_string(case).with_context(|| format!("cannot read `{}`", case.display()))?;
     let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
     Ok(overrides
@@ -200,4 +200,51 @@ pub fn preset_overrides(path: &Path) -> Result<Vec<String>> {
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("preset `{}`: {e}", path.display()))?;
     let obj = v.as_object().ok_or_else(|| anyhow::anyhow!("preset `{}` must be a JSON object", path.display()))?;
     Ok(obj.iter().filter(|(k, _)| !k.starts_with('_')).map(|(k, v)| format!("{k}={v}")).collect())
+}
+
+/// The file of a preset: `NAME` is a path when it ends in `.json` or holds a slash, else
+/// `presets/NAME.json` beside the case file (`cases/presets/` for the shipped cases), else
+/// `cases/presets/NAME.json` in the current folder.
+pub fn preset_file(name: &str, case: Option<&Path>) -> Result<PathBuf> {
+    if name.ends_with(".json") || name.contains('/') {
+        let p = PathBuf::from(name);
+        if !p.is_file() {
+            bail!("--preset `{name}`: no such file");
+        }
+        return Ok(p);
+    }
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    if let Some(dir) = case.and_then(Path::parent) {
+        dirs.push(dir.join("presets"));
+    }
+    if !dirs.iter().any(|d| d == Path::new("cases/presets")) {
+        dirs.push(PathBuf::from("cases/presets"));
+    }
+    for d in &dirs {
+        let p = d.join(format!("{name}.json"));
+        if p.is_file() {
+            return Ok(p);
+        }
+    }
+    let mut known: Vec<String> = dirs
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flatten()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.strip_suffix(".json").map(str::to_string))
+        .collect();
+    known.sort();
+    known.dedup();
+    let looked: Vec<String> = dirs.iter().map(|d| format!("`{}`", d.display())).collect();
+    bail!("--preset `{name}`: no such preset in {} (known: {})", looked.join(" or "), if known.is_empty() { "none".to_string() } else { known.join(", ") })
+}
+
+/// The overrides of a run of `case` with a preset (those that apply to the case, see
+/// [`applicable_overrides`]) followed by `overrides`, which thus win.
+pub fn with_preset(case: &Path, preset: Option<&str>, overrides: &[String]) -> Result<Vec<String>> {
+    let mut all = match preset {
+        Some(name) => applicable_overrides(case, &preset_overrides(&preset_file(name, Some(case))?)?)?,
+        None => Vec::new(),
+    };
+    all.extend(overrides.iter().cloned());
+    Ok(all)
 }

@@ -842,6 +842,15 @@ impl Case {
     /// that set it).
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self> {
         let (text, doc) = Self::text_and_document(path, overrides)?;
+        if let Some(obj) = doc.as_object() {
+            if !obj.contains_key("name") && !obj.is_empty() && obj.keys().all(|k| k.starts_with('_') || k.contains('.')) {
+                bail!(
+                    "`{}` is a preset (a file of overrides), not a case: give it with a case, e.g. `slosh check cases/spheric9_water.json --preset {}`",
+                    path.display(),
+                    path.file_stem().and_then(|s| s.to_str()).unwrap_or("NAME")
+                );
+            }
+        }
         let mut case: Case = crate::case_read::read(path, &text, doc, overrides)?;
         case.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         case.source = Some((path.to_path_buf(), overrides.to_vec()));

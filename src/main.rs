@@ -53,6 +53,10 @@ enum Command {
         /// output size); see `slosh check`.
         #[arg(long)]
         force: bool,
+        /// Apply a preset's overrides first (`cases/presets/<NAME>.json`: default, fine,
+        /// 3d, 3d-fine; or a file), those that apply to the case; `--set` comes after.
+        #[arg(long, value_name = "NAME", conflicts_with = "resume")]
+        preset: Option<String>,
     },
     /// Sweep one parameter and judge the coupling's stability at each value:
     /// writes stability.csv and stability.png.
@@ -318,6 +322,9 @@ enum Command {
         /// Accept a case beyond the soft limits, as `run --force` would.
         #[arg(long)]
         force: bool,
+        /// Apply a preset's overrides first, as for `run`.
+        #[arg(long, value_name = "NAME")]
+        preset: Option<String>,
     },
     /// FMI: export the roll model as an FMU.
     Fmu {
@@ -353,13 +360,14 @@ fn install_interrupt_handler() {
 fn real_main() -> Result<bool> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, out, quiet, checkpoint_every, resume, until, overrides, overwrite, force } => {
+        Command::Run { case, out, quiet, checkpoint_every, resume, until, overrides, overwrite, force, preset } => {
             install_interrupt_handler();
             let r = match (resume, case) {
                 (Some(dir), _) => {
                     run::resume(&dir, !quiet, until, force, false, &overrides)?
                 }
                 (None, Some(case)) => {
+                    let overrides = benchmark::with_preset(&case, preset.as_deref(), &overrides)?;
                     let c = case::Case::load_with(&case, &overrides)?;
                     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&c.name));
                     if let Some(s) = checkpoint_every {
@@ -449,7 +457,7 @@ fn real_main() -> Result<bool> {
             // A condition stopped by SIGINT or SIGTERM writes its summary and checkpoint
             // and stops the benchmark (continue with --resume).
             install_interrupt_handler();
-            let preset_file = PathBuf::from("cases/presets").join(format!("{preset}.json"));
+            let preset_file = benchmark::preset_file(&preset, Some(&conditions[0].case))?;
             let mut all = benchmark::preset_overrides(&preset_file)?;
             all.extend(overrides);
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(format!("benchmark_{name}_{preset}")));
@@ -575,7 +583,8 @@ fn real_main() -> Result<bool> {
             }
             Ok(true)
         }
-        Command::Check { case, overrides, force } => {
+        Command::Check { case, overrides, force, preset } => {
+            let overrides = benchmark::with_preset(&case, preset.as_deref(), &overrides)?;
             let c = case::Case::load_with(&case, &overrides)?;
             // The cost first: nothing is built that cannot fit.
             let cost = limits::estimate(&c, None);

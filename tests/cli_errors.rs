@@ -188,3 +188,37 @@ fn a_bad_connection_is_named() {
     let p = case_file(d.path(), "c.json", &text);
     assert_fails_with(&slosh(&["check", &p]), &["connections[0]", "no component `fluid`"]);
 }
+
+#[test]
+fn presets_are_priced_and_run_by_name() {
+    // Every shipped preset checks with a liquid case, by name; the 3D ones are priced as 3D.
+    let names: Vec<String> = std::fs::read_dir(root().join("cases/presets"))
+        .unwrap()
+        .map(|e| e.unwrap().path().file_stem().unwrap().to_str().unwrap().to_string())
+        .collect();
+    assert!(names.len() >= 4, "{names:?}");
+    for name in &names {
+        let out = slosh(&["check", "cases/spheric9_water.json", "--preset", name]);
+        assert!(out.status.success(), "--preset {name}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let out = slosh(&["check", "cases/spheric9_water.json", "--preset", "3d"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("3120 fluid + 40976 wall"), "{}", String::from_utf8_lossy(&out.stdout));
+    // A fluid preset gives the empty tank no fluid; --set comes after the preset.
+    let out = slosh(&["check", "cases/spheric9_empty.json", "--preset", "3d"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = slosh(&["check", "cases/spheric9_water.json", "--preset", "3d", "--set", "fluid.dimension=2"]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("40976"), "{}", String::from_utf8_lossy(&out.stdout));
+    // A preset given as a case is explained; an unknown one lists the known.
+    assert_fails_with(&slosh(&["check", "cases/presets/3d.json"]), &["is a preset", "--preset 3d"]);
+    assert_fails_with(&slosh(&["check", "cases/spheric9_water.json", "--preset", "nosuch"]), &["`nosuch`", "3d-fine", "default"]);
+    // `run --preset`: the preset's overrides are the run's (a few steps only).
+    let d = tempfile::tempdir().unwrap();
+    let out_dir = d.path().join("r");
+    let out = slosh(&[
+        "run", "cases/spheric9_water.json", "--preset", "default", "--quiet", "--set", "end_time=0.01", "--set", "fluid.settling_time=0",
+        "--set", "output.plot=false", "--out", out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = json(&out_dir.join("summary.json"));
+    assert_eq!(s["fluid"]["particles"], 1404, "{s}");
+}
