@@ -49,6 +49,8 @@ const WINDOWS: [&str; 3] = ["0-20", "0-30", "all"];
 /// `output.checkpoint_every` among the overrides. An interrupted condition stops the
 /// benchmark with an error that says how to continue.
 pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path, progress: bool, resume: bool) -> Result<serde_json::Value> {
+    // The study's folder is its alone while it runs.
+    let _hold = crate::lock::hold(out)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     let mut results = Vec::new();
     for c in conditions {

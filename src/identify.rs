@@ -234,6 +234,8 @@ fn window(case: &Case, reference: &RollHistory, asked: Option<(f64, f64)>) -> Re
 /// Fits the factors; writes `identify.csv` (every evaluation), `identify.json`, and the
 /// fitted run in `out/fitted/` (with its `roll.png` against the record).
 pub fn identify(s: &Settings, out: &Path) -> Result<Fit> {
+    // The study's folder is its alone while it runs.
+    let _hold = crate::lock::hold(out)?;
     let case = Case::load_with(&s.case_file, &s.overrides)?;
     let Some(rc) = &case.reference else {
         bail!("`{}` has no `reference`: there is no measured roll to fit", s.case_file.display());

@@ -26,6 +26,29 @@
 #![warn(missing_docs)]
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)] // units in brackets and <placeholders> are help text for clap
 
+/// `println!` that drops what a closed stdout cannot take instead of panicking ([`out`]).
+#[macro_export]
+macro_rules! println {
+    () => { $crate::out::stdout(format_args!("\n")) };
+    ($($t:tt)*) => { $crate::out::stdout(format_args!("{}\n", format_args!($($t)*))) };
+}
+/// `print!` that drops what a closed stdout cannot take ([`out`]).
+#[macro_export]
+macro_rules! print {
+    ($($t:tt)*) => { $crate::out::stdout(format_args!($($t)*)) };
+}
+/// `eprintln!` that drops what a closed stderr cannot take ([`out`]).
+#[macro_export]
+macro_rules! eprintln {
+    () => { $crate::out::stderr(format_args!("\n")) };
+    ($($t:tt)*) => { $crate::out::stderr(format_args!("{}\n", format_args!($($t)*))) };
+}
+/// `eprint!` that drops what a closed stderr cannot take ([`out`]).
+#[macro_export]
+macro_rules! eprint {
+    ($($t:tt)*) => { $crate::out::stderr(format_args!($($t)*)) };
+}
+
 pub mod analyse;
 pub mod bench;
 pub mod benchmark;
@@ -36,8 +59,10 @@ pub mod drive;
 pub mod fmu_cmd;
 pub mod identify;
 pub mod limits;
+pub mod lock;
 pub mod moment_plot;
 pub mod num;
+pub mod out;
 pub mod plot;
 pub mod record;
 pub mod reference;

@@ -2,6 +2,8 @@
 //! command line over the `slosh` library (argument parsing and dispatch only).
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)] // units in brackets and <placeholders> are help text for clap
 
+// Printing that does not panic on a closed stdout or stderr (`slosh run ... | head`).
+use slosh::{eprintln, print, println};
 use slosh::{analyse, bench, benchmark, build, case, fmu_cmd, identify, limits, num, run, stability, sweep, validate};
 
 use std::path::PathBuf;
@@ -541,6 +543,8 @@ fn real_main() -> Result<bool> {
             install_interrupt_handler();
             let t0 = std::time::Instant::now();
             let out = out.or_else(|| merge.clone()).unwrap_or_else(|| PathBuf::from("results").join(format!("validate_{name}")));
+            // The study's folder is its alone while it runs.
+            let _hold = slosh::lock::hold(&out)?;
             let s = validate::Settings {
                 models: validate::names("--models", &models, &validate::MODELS)?,
                 liquids: validate::names("--liquids", &liquids, &validate::LIQUIDS)?,
@@ -596,6 +600,13 @@ fn real_main() -> Result<bool> {
             print!("{report}");
             Ok(true)
         }
-        Command::Fmu { command } => fmu_cmd::run(command).map(|()| true),
+        Command::Fmu { command } => {
+            // An export holds its folder as a run does.
+            let _hold = match &command {
+                fmu_cmd::FmuCommand::Export { out, .. } => Some(slosh::lock::hold(out)?),
+                _ => None,
+            };
+            fmu_cmd::run(command).map(|()| true)
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! at intervals and resumes from the last one.
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::io::{Seek, SeekFrom, Write};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -351,6 +351,10 @@ impl RunResult {
 /// they are kept with the run's overrides, and the summary lists them with the time
 /// they took effect.
 pub fn resume(out: &Path, progress: bool, until: Option<f64>, force: bool, keep_record: bool, changes: &[String]) -> Result<RunResult> {
+    if !out.is_dir() {
+        bail!("`{}` is not a run's output folder", out.display());
+    }
+    let _hold = crate::lock::hold(out)?;
     let dir = checkpoint_folder(out)?;
     let meta_path = dir.join("master.json");
     let text = std::fs::read_to_string(&meta_path).with_context(|| format!("cannot read checkpoint `{}`", meta_path.display()))?;
@@ -477,12 +481,60 @@ fn write_checkpoint(
     Ok(())
 }
 
+/// A buffered writer that hands the file whole lines only: a run that crashes or is
+/// killed leaves its CSV files ending at the end of a row, never inside one (a torn row
+/// that a reader would take for data). Up to [`WholeLines::CAPACITY`] bytes are kept; a
+/// flush writes every complete line.
+pub struct WholeLines {
+    file: File,
+    buf: Vec<u8>,
+}
+
+impl WholeLines {
+    /// Bytes kept before the complete lines among them are written.
+    pub const CAPACITY: usize = 1 << 16;
+
+    /// Buffers writes to `file`.
+    pub fn new(file: File) -> Self {
+        Self { file, buf: Vec::with_capacity(Self::CAPACITY) }
+    }
+
+    /// Writes the complete lines buffered, in one `write_all`.
+    fn write_lines(&mut self) -> std::io::Result<()> {
+        if let Some(end) = self.buf.iter().rposition(|b| *b == b'\n') {
+            self.file.write_all(&self.buf[..=end])?;
+            self.buf.drain(..=end);
+        }
+        Ok(())
+    }
+}
+
+impl Write for WholeLines {
+    fn write(&mut self, data: &[u8]) -> std::io::Result<usize> {
+        self.buf.extend_from_slice(data);
+        if self.buf.len() >= Self::CAPACITY {
+            self.write_lines()?;
+        }
+        Ok(data.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.write_lines()?;
+        self.file.flush()
+    }
+}
+
+impl Drop for WholeLines {
+    fn drop(&mut self) {
+        let _ = self.write_lines();
+    }
+}
+
 /// Opens a CSV output: new with its header, or, on resume, cut back to `bytes`.
-fn open_csv(path: &Path, header: &[&str], resume_at: Option<u64>) -> Result<csv::Writer<BufWriter<File>>> {
+fn open_csv(path: &Path, header: &[&str], resume_at: Option<u64>) -> Result<csv::Writer<WholeLines>> {
     match resume_at {
         None => {
             let f = File::create(path).with_context(|| format!("cannot create `{}`", path.display()))?;
-            let mut w = csv::Writer::from_writer(BufWriter::new(f));
+            let mut w = csv::Writer::from_writer(WholeLines::new(f));
             w.write_record(header)?;
             Ok(w)
         }
@@ -494,7 +546,7 @@ fn open_csv(path: &Path, header: &[&str], resume_at: Option<u64>) -> Result<csv:
             }
             f.set_len(len)?;
             f.seek(SeekFrom::End(0))?;
-            Ok(csv::Writer::from_writer(BufWriter::new(f)))
+            Ok(csv::Writer::from_writer(WholeLines::new(f)))
         }
     }
 }
@@ -505,10 +557,12 @@ fn progress_interval() -> f64 {
     std::env::var("SLOSH_PROGRESS_SECONDS").ok().and_then(|s| s.parse::<f64>().ok()).filter(|s| *s >= 0.0).unwrap_or(5.0)
 }
 
+/// Writes `summary.json` whole or not at all (a temporary file renamed over it).
 fn write_summary(out: &Path, summary: &serde_json::Value) -> Result<()> {
     let summary_path = out.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(summary)? + "\n")
-        .with_context(|| format!("cannot write `{}`", summary_path.display()))
+    let tmp = out.join("summary.json.tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(summary)? + "\n").with_context(|| format!("cannot write `{}`", tmp.display()))?;
+    std::fs::rename(&tmp, &summary_path).with_context(|| format!("cannot write `{}`", summary_path.display()))
 }
 
 /// The roll history's check of `--until`: a finite time after `from`.
@@ -563,7 +617,7 @@ pub trait Observer {
 /// `timeseries.csv` (or `coupling.csv`): a CSV file of rows, appended to on resume.
 struct CsvFile {
     path: PathBuf,
-    w: csv::Writer<BufWriter<File>>,
+    w: csv::Writer<WholeLines>,
     /// Flushed twice a second, so that a run can be watched (`timeseries.csv` only).
     watched: bool,
     last_flush: Instant,
@@ -1162,6 +1216,8 @@ fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: O
 }
 
 fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>, extra: &mut [&mut dyn Observer]) -> Result<RunResult> {
+    // The folder is this run's alone, from before anything is written until the end.
+    let _hold = crate::lock::hold(out)?;
     let resuming = restart.is_some();
     prepare(case, out, opts, resuming)?;
     let wall = Instant::now();

@@ -110,6 +110,8 @@ pub fn apply(base: &Case, param: &str, value: &str) -> Result<Case> {
 
 /// Runs the sweep, writes `stability.csv` and `stability.png` into `out`.
 pub fn sweep(base: &Case, param: &str, values: &[String], out: &Path, growth_tol: f64, windows: usize) -> Result<Vec<Point>> {
+    // The study's folder is its alone while it runs.
+    let _hold = crate::lock::hold(out)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     let mut points = Vec::new();
     for (k, v) in values.iter().enumerate() {

@@ -168,6 +168,8 @@ fn point_from_summary(value: &str, dir: &Path, s: &serde_json::Value, error: Opt
 /// whose run fails is recorded with its error, and the sweep goes on; the outputs
 /// are written before the failure is reported.
 pub fn sweep(cases: &[Case], param: &str, values: &[String], out: &Path, progress: bool) -> Result<Vec<Point>> {
+    // The study's folder is its alone while it runs.
+    let _hold = crate::lock::hold(out)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create `{}`", out.display()))?;
     let mut points = Vec::new();
     let mut histories = Vec::new();

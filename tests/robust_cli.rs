@@ -436,3 +436,93 @@ fn a_3d_run_resumed_with_its_walls_added_is_the_run_with_them_all() {
     assert_eq!(sa["fluid"]["wall_particles"], sb["fluid"]["wall_particles"]);
     assert!(sa["fluid"]["wall_particles"].as_u64().unwrap() > 40_000, "{sa}");
 }
+
+/// `slosh run ... | head -2` panicked at the end ("failed printing to stdout: Broken
+/// pipe", exit 101): with stdout and stderr closed the run goes on, exits 0 and its files
+/// are whole.
+#[test]
+fn a_closed_stdout_or_stderr_ends_no_run() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(["run", "cases/spheric9_empty.json", "--set", "end_time=2", "--set", "output.plot=false", "--out", out.to_str().unwrap()])
+        .env("SLOSH_PROGRESS_SECONDS", "0")
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Both pipes' readers gone before the program writes a line.
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "exit {:?}", status.code());
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "completed", "{s}");
+    let t = &columns(&out.join("timeseries.csv"), &["t_s"])[0];
+    assert_eq!(t.len(), 2001);
+    assert_eq!(t[2000], 2.0);
+}
+
+/// Two runs into one folder: the folder is held by the first (here this test, through the
+/// library), and a run, resume, study or export into it is refused at once naming the
+/// holder; released, the folder is free again; the lock file of a process that has ended
+/// is taken over.
+#[test]
+fn an_output_folder_is_held_by_one_writer_at_a_time() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    let held = slosh::lock::hold(&out).unwrap();
+    let me = format!("process {}", std::process::id());
+    let t0 = Instant::now();
+    let refused = [
+        slosh(&run_args(o, &["--set", "end_time=0.5"])),
+        slosh(&["run", "--resume", o, "--quiet"]),
+        slosh(&["sweep", "cases/spheric9_empty.json", "--param", "end_time", "--values", "0.1,0.2", "--out", o, "--quiet"]),
+        slosh(&["fmu", "export", "--out", o]),
+    ];
+    for r in &refused {
+        assert_fails_with(r, &["is held by another slosh", &me]);
+    }
+    assert!(t0.elapsed() < Duration::from_secs(20), "refused at once");
+    assert!(!out.join("summary.json").exists() && !out.join("timeseries.csv").exists(), "nothing written");
+    drop(held);
+    assert!(!out.join(slosh::lock::LOCK_FILE).exists());
+    ok(&slosh(&run_args(o, &["--set", "end_time=0.5"])));
+    assert!(!out.join(slosh::lock::LOCK_FILE).exists(), "released at the end");
+    // A stale lock file (its process ended without removing it) is taken over.
+    std::fs::write(out.join(slosh::lock::LOCK_FILE), "process 4000000 (`slosh run`), since 0 s after the Unix epoch").unwrap();
+    let r = slosh(&run_args(o, &["--set", "end_time=0.5", "--overwrite"]));
+    ok(&r);
+    assert!(stderr(&r).contains("has ended") && stderr(&r).contains("4000000"), "{}", stderr(&r));
+}
+
+/// Killed at any moment (SIGKILL, no chance to flush), a run leaves `timeseries.csv`
+/// ending at the end of a row: no torn row that a reader would take for data.
+#[test]
+fn a_killed_run_leaves_no_torn_row() {
+    let d = tempfile::tempdir().unwrap();
+    for k in 0..3 {
+        let out = d.path().join(format!("r{k}"));
+        let ts = out.join("timeseries.csv");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+            .args(run_args(out.to_str().unwrap(), &["--set", "end_time=1000", "--set", "structure.mass_motion.beyond_end=hold", "--set", "output.plot=false", "--force"]))
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 100_000 + 37_000 * k && t0.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let text = std::fs::read_to_string(&ts).unwrap();
+        assert!(text.len() > 100_000, "{}", text.len());
+        assert!(text.ends_with('\n'), "a torn last row: {:?}", &text[text.len() - 80..]);
+        let n = text.lines().next().unwrap().split(',').count();
+        assert!(text.lines().all(|l| l.split(',').count() == n));
+    }
+}
