@@ -53,6 +53,7 @@ pub mod analyse;
 pub mod bench;
 pub mod benchmark;
 pub mod build;
+pub mod calibration;
 pub mod case;
 pub mod case_read;
 pub mod drive;

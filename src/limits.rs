@@ -1,6 +1,8 @@
 //! What a run will cost, estimated from the case alone (nothing is allocated), and the
 //! limits beyond which a run is refused: `slosh check` prints the estimate, `slosh run`
-//! refuses what cannot fit before it starts.
+//! refuses what cannot fit before it starts. The per-step costs are this machine's
+//! calibration ([`crate::calibration`]) where there is one; the constants below are the
+//! fallback.
 //!
 //! Hard limits (refused even with `--force`): a step count beyond 2^53 (checked when
 //! the case is read), more memory than the machine has (RAM and swap). Soft limits
@@ -10,6 +12,7 @@
 
 use anyhow::{bail, Result};
 
+pub use crate::calibration::Costs;
 use crate::case::{Case, FluidConfig, StructureConfig};
 use crate::num::{fmt, sig};
 
@@ -87,6 +90,8 @@ pub struct Cost {
     pub output_bytes: f64,
     /// Wall time [s].
     pub wall_s: f64,
+    /// Where the per-step costs come from, in words.
+    pub costs_source: String,
 }
 
 /// Memory of this machine from /proc/meminfo [bytes]: (available now, RAM + swap).
@@ -126,16 +131,22 @@ fn sph_particles(cfg: &slosh_fluid::SphConfig, dimension: u8, reach: Option<f64>
     (nb * rows * nz, (layers + lid) * shell_row + kept_inner * inner_row)
 }
 
-/// Estimates the cost of running `case` to `until` (or its end).
+/// Estimates the cost of running `case` to `until` (or its end) with this machine's
+/// stored calibration, else the constants above ([`Costs::stored_or_constants`]).
 pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
+    estimate_with(case, until, &Costs::stored_or_constants())
+}
+
+/// Estimates the cost of running `case` to `until` (or its end) with `costs`.
+pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
     let end = until.map_or(case.end_time, |u| u.min(case.end_time));
     let span = (end - case.start_time).max(0.0);
     let dt = case.coupling.dt;
     let steps = (span / dt).ceil();
     let sub = |name: &str| case.coupling.substeps.get(name).copied().unwrap_or(1) as f64;
-    let mut c = Cost { span_s: span, coupling_steps: steps, ..Default::default() };
-    let mut wall = steps * COST_COUPLING_STEP_S;
-    let mut memory = MEMORY_BASE + steps * MEMORY_PER_STEP;
+    let mut c = Cost { span_s: span, coupling_steps: steps, costs_source: costs.source.clone(), ..Default::default() };
+    let mut wall = steps * costs.coupling_step_s;
+    let mut memory = costs.base_memory_bytes + steps * MEMORY_PER_STEP;
     let every = case.output.every.max(1) as f64;
     let mut output = (steps / every) * 230.0;
     let max_substep = match &case.structure {
@@ -156,7 +167,11 @@ pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
         Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, dimension, wall_reach, .. }) => {
             if let Ok(cfg) = f.sph_config() {
                 let (n, w) = sph_particles(&cfg, *dimension, *wall_reach);
-                let (cost, per_particle) = if *dimension == 3 { (COST_SPH3_PARTICLE_STEP_S, MEMORY_PER_PARTICLE_3D) } else { (COST_SPH_PARTICLE_STEP_S, MEMORY_PER_PARTICLE) };
+                let (cost, per_particle) = if *dimension == 3 {
+                    (costs.sph3_particle_step_s, costs.sph3_bytes_per_particle)
+                } else {
+                    (costs.sph2_particle_step_s, costs.sph2_bytes_per_particle)
+                };
                 let h = cfg.h();
                 let nu = cfg.nu + cfg.alpha * h * cfg.c0 / 8.0;
                 let mut fdt = cfg.fixed_dt.unwrap_or(cfg.cfl * h / cfg.c0);
@@ -164,8 +179,8 @@ pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
                     fdt = fdt.min(0.125 * h * h / nu);
                 }
                 let fsteps = ((span + settling_time) / fdt).ceil();
-                let speedup = if *threads >= 2 { SPH_TWO_THREAD_SPEEDUP } else { 1.0 };
-                wall += fsteps * (n + w) * cost / speedup;
+                let cost = if *threads >= 2 { cost[1] } else { cost[0] };
+                wall += fsteps * (n + w) * cost + (n + w) * costs.sph_build_s[usize::from(*dimension == 3)];
                 memory += (n + w) * per_particle;
                 if let Some(iv) = vtk_interval {
                     output += (span / iv).floor() * (n + w) * 60.0;
@@ -241,6 +256,23 @@ pub fn count(n: f64) -> String {
 }
 
 impl Cost {
+    /// The estimate as JSON: `wall_time_s`, `peak_memory_mb` (10^6 bytes), `output_bytes`,
+    /// the counts, and `costs_from`.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "wall_time_s": self.wall_s,
+            "peak_memory_mb": self.memory_bytes / 1e6,
+            "output_bytes": self.output_bytes,
+            "span_s": self.span_s,
+            "coupling_steps": self.coupling_steps,
+            "roll_substeps": self.structure_substeps,
+            "particles": self.particles.map(|(n, w)| serde_json::json!({ "fluid": n, "wall": w })),
+            "sph_steps": self.fluid_steps,
+            "sph_dt_s": self.fluid_dt,
+            "costs_from": self.costs_source,
+        })
+    }
+
     /// The estimate as lines of text.
     pub fn report(&self) -> String {
         let mut s = format!(
@@ -259,7 +291,8 @@ impl Cost {
         }
         s += &format!("  memory:           {} (estimated peak)\n", bytes(self.memory_bytes));
         s += &format!("  output:           {}\n", bytes(self.output_bytes));
-        s += &format!("  wall time:        {} (estimated from stored per-step costs)\n", duration(self.wall_s));
+        s += &format!("  wall time:        {} (estimated)\n", duration(self.wall_s));
+        s += &format!("  per-step costs:   {}\n", self.costs_source);
         s
     }
 

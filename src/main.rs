@@ -327,6 +327,10 @@ enum Command {
         /// Apply a preset's overrides first, as for `run`.
         #[arg(long, value_name = "NAME")]
         preset: Option<String>,
+        /// Print the whole check as one JSON object (`estimate.wall_time_s`,
+        /// `estimate.peak_memory_mb`, ...).
+        #[arg(long)]
+        json: bool,
     },
     /// FMI: export the roll model as an FMU.
     Fmu {
@@ -522,6 +526,12 @@ fn real_main() -> Result<bool> {
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&serde_json::json!({ "released": rel, "driven": drv, "shallow_water": sw }))?)?;
             }
+            // The costs `slosh check` estimates with, measured and stored for this machine.
+            let cal = slosh::calibration::measure("slosh bench")?;
+            match slosh::calibration::store(&cal) {
+                Ok(p) => println!("\ncalibration of this machine for `slosh check` stored in `{}`", p.display()),
+                Err(e) => eprintln!("calibration not stored: {e:#}"),
+            }
             Ok(true)
         }
         Command::Analyse { case, mut runs, window, out, overrides } => {
@@ -587,17 +597,34 @@ fn real_main() -> Result<bool> {
             }
             Ok(true)
         }
-        Command::Check { case, overrides, force, preset } => {
+        Command::Check { case, overrides, force, preset, json } => {
             let overrides = benchmark::with_preset(&case, preset.as_deref(), &overrides)?;
             let c = case::Case::load_with(&case, &overrides)?;
-            // The cost first: nothing is built that cannot fit.
-            let cost = limits::estimate(&c, None);
+            // The cost first: nothing is built that cannot fit. What the machine cannot
+            // hold is refused before any calibration is measured.
+            limits::estimate(&c, None).enforce(true).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
+            let costs = slosh::calibration::Costs::for_check();
+            let cost = limits::estimate_with(&c, None, &costs);
             let report = cost.report();
-            cost.enforce(force).map_err(|e| anyhow::anyhow!("{}: {e}
-{report}", case.display()))?;
+            cost.enforce(force).map_err(|e| anyhow::anyhow!("{}: {e}\n{report}", case.display()))?;
             build::check_like_run(&c)?;
-            println!("{}: ok ({} s, coupling step {} s)", case.display(), num::fmt(c.end_time - c.start_time), num::fmt(c.coupling.dt));
-            print!("{report}");
+            if json {
+                let v = serde_json::json!({
+                    "case": case.display().to_string(),
+                    "name": c.name,
+                    "ok": true,
+                    "overrides": overrides,
+                    "start_time_s": c.start_time,
+                    "end_time_s": c.end_time,
+                    "coupling_dt_s": c.coupling.dt,
+                    "estimate": cost.to_json(),
+                    "costs": costs,
+                });
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            } else {
+                println!("{}: ok ({} s, coupling step {} s)", case.display(), num::fmt(c.end_time - c.start_time), num::fmt(c.coupling.dt));
+                print!("{report}");
+            }
             Ok(true)
         }
         Command::Fmu { command } => {

@@ -20,7 +20,15 @@ pub fn moment(path: &Path, title: &str, t: &[f64], q: &[f64]) -> Result<()> {
         .y_label_area_size(60)
         .build_cartesian_2d(t_min..t_max, -y..y)
         .map_err(|e| anyhow!("{e}"))?;
-    chart.configure_mesh().x_desc("t [s]").y_desc("Q_fluid [N m]").draw().map_err(|e| anyhow!("{e}"))?;
+    let (x_tick, y_tick) = (crate::plot::tick_label(t_max - t_min), crate::plot::tick_label(y));
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("Q_fluid [N m]")
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
     chart
         .draw_series(LineSeries::new(t.iter().zip(q).filter(|(_, v)| v.is_finite()).map(|(a, b)| (*a, *b)), &RGBColor(31, 119, 180)))
         .map_err(|e| anyhow!("{e}"))?;

@@ -60,6 +60,12 @@ where
     Ok(())
 }
 
+/// The label of an axis tick on an axis that spans about `span`: the shortest decimal,
+/// and a tick within rounding of zero as `0` (not `-0.0`).
+pub fn tick_label(span: f64) -> impl Fn(&f64) -> String {
+    move |v: &f64| if v.abs() <= 1e-9 * span.abs() { "0".to_string() } else { crate::num::sig(*v, 6) }
+}
+
 /// A legend entry for a run of `case`: the liquid and its model, and the roll model.
 pub fn run_label(case: &crate::case::Case) -> String {
     use crate::case::{FluidConfig, LiquidConfig, ResolutionConfig, StructureConfig};
@@ -69,12 +75,13 @@ pub fn run_label(case: &crate::case::Case) -> String {
     };
     let fluid = match &case.fluid {
         None => "empty tank".to_string(),
-        Some(FluidConfig::Sph { liquid: l, resolution, .. }) => {
+        Some(FluidConfig::Sph { liquid: l, resolution, dimension, depth_friction, .. }) => {
             let res = match resolution {
                 ResolutionConfig::Dx(d) => format!("dx {} m", crate::num::fmt(*d)),
                 ResolutionConfig::ParticlesAcrossDepth(n) => format!("{} particles across the depth", crate::num::fmt(*n)),
             };
-            format!("{}, SPH ({res})", liquid(l))
+            let friction = if *dimension == 2 && depth_friction.enabled { " with front/back wall friction" } else { "" };
+            format!("{}, {dimension}D SPH{friction} ({res})", liquid(l))
         }
         Some(FluidConfig::LinearSloshing { liquid: l, modes, .. }) => format!("{}, linear sloshing ({modes} modes)", liquid(l)),
         Some(FluidConfig::ShallowWater { liquid: l, cells, .. }) => format!("{}, shallow water ({cells} cells)", liquid(l)),
@@ -110,10 +117,13 @@ pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..t_max, -y_max..y_max)
         .map_err(|e| anyhow!("{e}"))?;
+    let (x_tick, y_tick) = (tick_label(t_max), tick_label(y_max));
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc("roll angle phi [deg]")
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick)
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     for (k, (name, t, phi)) in runs.iter().enumerate() {
@@ -128,7 +138,8 @@ pub fn roll(path: &Path, title: &str, runs: &[(&str, &[f64], &[f64])], reference
             .draw_series(DashedLineSeries::new(pts, 6, 4, BLACK.stroke_width(1)))
             .map_err(|e| anyhow!("{e}"))?
             .label(label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            // Dashed in the legend too, as the curve is.
+            .legend(|(x, y)| plotters::element::DashedPathElement::new(vec![(x, y), (x + 20, y)], 6, 4, BLACK.stroke_width(1)));
     }
     legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))?;
@@ -145,7 +156,20 @@ mod tests {
     fn legend_entries_name_the_liquid_and_the_model() {
         let label = |f: &str| run_label(&Case::load_with(std::path::Path::new(f), &[]).unwrap());
         assert_eq!(label("cases/spheric9_water_linear.json"), "simulated: water, linear sloshing (32 modes)");
-        assert_eq!(label("cases/spheric9_water.json"), "simulated: water, SPH (12 particles across the depth)");
+        assert_eq!(label("cases/spheric9_water.json"), "simulated: water, 2D SPH with front/back wall friction (12 particles across the depth)");
+        // The dimension is the case's as run, a preset's or an override's included.
+        let c = Case::load_with(std::path::Path::new("cases/spheric9_water.json"), &["fluid.dimension=3".into(), "fluid.depth_friction.enabled=false".into()]).unwrap();
+        assert_eq!(run_label(&c), "simulated: water, 3D SPH (12 particles across the depth)");
         assert_eq!(label("cases/spheric9_empty.json"), "simulated: empty tank");
+    }
+
+    /// A tick at zero reads `0`, never `-0.0`, whatever rounding put it a hair below.
+    #[test]
+    fn a_zero_tick_has_no_sign() {
+        let f = super::tick_label(2.0);
+        assert_eq!(f(&-1.3e-17), "0");
+        assert_eq!(f(&-0.0), "0");
+        assert_eq!(f(&-0.5), "-0.5");
+        assert_eq!(f(&0.30000000000000004), "0.3");
     }
 }

@@ -833,6 +833,61 @@ impl Observer for Progress {
     }
 }
 
+/// When the settling began and when its last progress line was printed, and the
+/// line interval (none: on a terminal, a line rewritten in place).
+static SETTLING: std::sync::Mutex<Option<(Instant, Instant, Option<f64>)>> = std::sync::Mutex::new(None);
+
+/// Prints how the SPH liquid's settling goes, as the run prints its steps: a line every
+/// [`progress_interval`] seconds in a log, a line kept up to date on a terminal.
+fn settle_progress(done: f64, total: f64) {
+    let mut s = SETTLING.lock().unwrap_or_else(|e| e.into_inner());
+    let now = Instant::now();
+    let (t0, last, every) = s.get_or_insert_with(|| {
+        let every = if std::io::stderr().is_terminal() { None } else { Some(progress_interval()) };
+        (now, now, every)
+    });
+    let finished = done >= total - 1e-12;
+    let due = now.duration_since(*last).as_secs_f64() >= every.unwrap_or(0.2);
+    if !(due || finished && every.is_none()) || done <= 0.0 {
+        return;
+    }
+    *last = now;
+    let el = now.duration_since(*t0).as_secs_f64().max(1e-9);
+    let rate = done / el;
+    let line = format!(
+        "settling: {:.3} s of {} s ({:.0}%), {:.3} s/s, ETA {}",
+        done,
+        crate::num::fmt(total),
+        100.0 * done / total,
+        rate,
+        crate::limits::duration((total - done) / rate.max(1e-12))
+    );
+    match every {
+        Some(_) if !finished => crate::eprintln!("{line}"),
+        Some(_) => {}
+        None => crate::eprint!("\r{line}{}", if finished { "\n" } else { "" }),
+    }
+}
+
+/// Shows the settling's progress while it lives (when the run shows its progress).
+struct SettlingShown;
+
+impl SettlingShown {
+    fn new(show: bool) -> Option<Self> {
+        show.then(|| {
+            *SETTLING.lock().unwrap_or_else(|e| e.into_inner()) = None;
+            slosh_fluid::set_settle_progress(Some(settle_progress));
+            SettlingShown
+        })
+    }
+}
+
+impl Drop for SettlingShown {
+    fn drop(&mut self) {
+        slosh_fluid::set_settle_progress(None);
+    }
+}
+
 /// The run's own figures, kept as it goes (and in its checkpoints): every step's roll
 /// (for the maxima, the RMS difference from the measured roll and the plot) and the
 /// coupling's iteration counts.
@@ -1167,6 +1222,8 @@ fn summary_of(case: &Case, sim: &mut CoSimulation, probes: &Probes, reference: O
     let mut summary = serde_json::json!({
         "case": case.name,
         "description": case.description,
+        // The models as run (the case's, with its presets and overrides).
+        "models": plot::run_label(case).trim_start_matches("simulated: "),
         "run_id": run_id,
         "status": status,
         "end_time_s": t_end,
@@ -1229,7 +1286,9 @@ fn execute(case: &Case, out: &Path, opts: &RunOptions, restart: Option<Restart>,
     };
     // A failure from here on (building the components, reading the tables and the
     // reference, initialising) leaves a summary.json saying so.
+    let shown = SettlingShown::new(opts.progress);
     let (mut sim, reference) = start(case, out, &run_id, wall)?;
+    drop(shown);
     let reference = reference.as_ref();
     let implicit = matches!(sim.scheme(), Scheme::Implicit(_));
     // Checkpoints: every component must serialise; find out before the run starts.

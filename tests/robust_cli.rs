@@ -526,3 +526,58 @@ fn a_killed_run_leaves_no_torn_row() {
         assert!(text.lines().all(|l| l.split(',').count() == n));
     }
 }
+
+/// `slosh check` estimated 6.2 min and 160 MB for a 3D run that took 17.5 s and 15.6 MB:
+/// its costs were constants from another machine. Now it measures this machine on first
+/// use (stored, then taken back), says which costs it used, prints the whole check as
+/// JSON with `--json`, and lands within a factor of 2 of a 2D and a 3D run's wall time
+/// and peak memory; the SPH settling shows its progress as the run does.
+#[test]
+fn check_estimates_from_this_machines_calibration() {
+    let d = tempfile::tempdir().unwrap();
+    let cal = d.path().join("calibration.json");
+    let slosh_with = |args: &[&str], cal: &std::ffi::OsStr| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+            .args(args)
+            .env("SLOSH_CALIBRATION", cal)
+            .env("SLOSH_PROGRESS_SECONDS", "0")
+            .current_dir(root())
+            .output()
+            .unwrap()
+    };
+    let check_json = |args: &[&str], cal: &std::ffi::OsStr| -> serde_json::Value {
+        let mut a = vec!["check", "--json"];
+        a.extend_from_slice(args);
+        let r = slosh_with(&a, cal);
+        ok(&r);
+        serde_json::from_slice(&r.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&r.stdout)))
+    };
+    let two_d = ["cases/spheric9_water.json", "--set", "end_time=0.06", "--set", "fluid.settling_time=0.02", "--set", "output.plot=false"];
+    let first = check_json(&two_d, cal.as_os_str());
+    assert!(first["costs"]["calibrated"] == true && cal.is_file(), "{first}");
+    assert!(first["estimate"]["costs_from"].as_str().unwrap().contains("measured now"), "{first}");
+    let again = check_json(&two_d, cal.as_os_str());
+    assert!(again["estimate"]["costs_from"].as_str().unwrap().contains("stored in"), "{again}");
+    let fallback = check_json(&two_d, std::ffi::OsStr::new("none"));
+    assert!(fallback["estimate"]["costs_from"].as_str().unwrap().contains("stored constants of src/limits.rs"), "{fallback}");
+    let text = slosh_with(&["check", two_d[0]], cal.as_os_str());
+    assert!(String::from_utf8_lossy(&text.stdout).contains("per-step costs:   this machine's calibration"));
+
+    let three_d = ["cases/spheric9_water.json", "--preset", "3d", "--set", "end_time=0.01", "--set", "fluid.settling_time=0.004", "--set", "output.plot=false"];
+    for (k, args) in [&two_d[..], &three_d[..]].into_iter().enumerate() {
+        let est = check_json(args, cal.as_os_str())["estimate"].clone();
+        let out = d.path().join(format!("run{k}"));
+        let mut a = vec!["run", "--out", out.to_str().unwrap()];
+        a.extend_from_slice(args);
+        let r = slosh_with(&a, cal.as_os_str());
+        ok(&r);
+        let settling: Vec<String> = stderr(&r).lines().filter(|l| l.starts_with("settling: ")).map(str::to_string).collect();
+        assert!(settling.len() >= 2, "no settling progress: {}", stderr(&r));
+        let s = json(&out.join("summary.json"));
+        let (wall, peak) = (s["wall_time_s"].as_f64().unwrap(), s["peak_memory_mb"].as_f64().unwrap() * 1.048576);
+        let (we, pe) = (est["wall_time_s"].as_f64().unwrap(), est["peak_memory_mb"].as_f64().unwrap());
+        eprintln!("{}D: wall {wall:.2} s, estimated {we:.2} s; peak {peak:.1} MB, estimated {pe:.1} MB", k + 2);
+        assert!(we / wall < 2.0 && wall / we < 2.0, "{}D wall time {wall} s, estimated {we} s", k + 2);
+        assert!(pe / peak < 2.0 && peak / pe < 2.0, "{}D peak memory {peak} MB, estimated {pe} MB", k + 2);
+    }
+}

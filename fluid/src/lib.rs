@@ -78,7 +78,7 @@ pub use liquid::{decode_state, encode_state, Liquid, LiquidVariable, RollKinemat
 pub use morris1997::Morris1997;
 pub use particles::{Particles, Rates};
 pub use plates::PlateFlow;
-pub use solver::{Counters, Kinematics, Lanes, PairMode, Parts, Settings, Solver, SolverState};
+pub use solver::{set_settle_progress, Counters, Kinematics, Lanes, PairMode, Parts, Settings, SettleProgress, Solver, SolverState};
 pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD, PARTICLES, WALL_PARTICLES};
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};

@@ -863,7 +863,8 @@ where
     }
 
     /// Runs the liquid for `duration` with the tank held at `phi`, then sets every
-    /// velocity to zero and the clock and work back: a settled start.
+    /// velocity to zero and the clock and work back: a settled start. The function set
+    /// with [`set_settle_progress`] hears after each step how far it is.
     pub fn settle(&mut self, phi: f64, duration: f64) -> Result<(), FluidError> {
         let t0 = self.t;
         let kin = self.ctx.kin;
@@ -879,6 +880,9 @@ where
             self.step(dt)?;
             let f = (-dt / tau).exp();
             self.fluid.v_mut().par_iter_mut().for_each(|v| *v *= f);
+            if let Some(report) = *SETTLE_PROGRESS.read().unwrap_or_else(|e| e.into_inner()) {
+                report(self.t - t0, duration);
+            }
         }
         self.fluid.v_mut().iter_mut().for_each(|v| *v = SVector::zeros());
         self.ctx.kin = Kinematics { t0, ..kin };
@@ -1194,4 +1198,16 @@ mod tests {
             assert_eq!(one_sided_pairs(&s), 0, "L = {length}, h = {h_over_dx} dx");
         }
     }
+}
+
+/// What hears how settling goes: called after each settling step with the time settled
+/// so far and the settling time [s] (the program prints progress with it).
+pub type SettleProgress = fn(f64, f64);
+
+static SETTLE_PROGRESS: std::sync::RwLock<Option<SettleProgress>> = std::sync::RwLock::new(None);
+
+/// Sets (or with `None` clears) the function that hears how settling goes, for every
+/// solver of the process.
+pub fn set_settle_progress(report: Option<SettleProgress>) {
+    *SETTLE_PROGRESS.write().unwrap_or_else(|e| e.into_inner()) = report;
 }

@@ -1,0 +1,275 @@
+//! The per-step costs of this machine, for [`crate::limits::estimate`]: measured in a few
+//! seconds (the roll model's coupling step through a real run of the empty tank, the 2D
+//! and the 3D SPH solver's particle-step on one and two threads, their memory per
+//! particle, the program's own memory), stored as JSON, and taken back while the machine
+//! is the same (host, processor, cores). `slosh bench` measures and stores it; `slosh
+//! check` measures it on first use; `slosh run` takes what is stored, else the constants
+//! of [`crate::limits`].
+//!
+//! The file is `$SLOSH_CALIBRATION` if set (`none`: never measure or store, use the
+//! constants), else `$XDG_CACHE_HOME/slosh/calibration.json`, else
+//! `~/.cache/slosh/calibration.json`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+
+use crate::limits;
+
+/// What a calibration measured.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Calibration {
+    /// The machine it was measured on ([`machine`]).
+    pub machine: String,
+    /// What measured it (`slosh bench`, `slosh check`).
+    pub measured_by: String,
+    /// When [s since the Unix epoch].
+    pub unix_time_s: u64,
+    /// Wall time of one coupling step of the roll model with its CSV row, besides its
+    /// RK4 sub-steps [s].
+    pub coupling_step_s: f64,
+    /// Wall time per 2D SPH particle (fluid or wall) and step, on 1 and 2 threads [s].
+    pub sph2_particle_step_s: [f64; 2],
+    /// Likewise in 3D, every wall particle kept [s].
+    pub sph3_particle_step_s: [f64; 2],
+    /// Wall time to lay out and set up the 2D and the 3D solver, per particle [s].
+    #[serde(default)]
+    pub sph_build_s: [f64; 2],
+    /// The 2D solver's memory per particle [bytes].
+    pub sph2_bytes_per_particle: f64,
+    /// The 3D solver's memory per particle [bytes].
+    pub sph3_bytes_per_particle: f64,
+    /// The peak memory of the program running the empty tank [bytes].
+    pub base_memory_bytes: f64,
+}
+
+/// The per-step costs an estimate takes, and where they come from.
+#[derive(Clone, Debug, Serialize)]
+pub struct Costs {
+    /// See [`limits::COST_COUPLING_STEP_S`].
+    pub coupling_step_s: f64,
+    /// See [`limits::COST_SPH_PARTICLE_STEP_S`]; on 1 and on 2 or more threads.
+    pub sph2_particle_step_s: [f64; 2],
+    /// See [`limits::COST_SPH3_PARTICLE_STEP_S`]; on 1 and on 2 or more threads.
+    pub sph3_particle_step_s: [f64; 2],
+    /// Wall time to set up the 2D and the 3D solver, per particle [s].
+    pub sph_build_s: [f64; 2],
+    /// Memory per 2D SPH particle [bytes].
+    pub sph2_bytes_per_particle: f64,
+    /// Memory per 3D SPH particle [bytes].
+    pub sph3_bytes_per_particle: f64,
+    /// Memory of the program itself [bytes].
+    pub base_memory_bytes: f64,
+    /// Where they come from, in words.
+    pub source: String,
+    /// Whether they were measured on this machine.
+    pub calibrated: bool,
+}
+
+/// Room kept on the solver's own arrays for what a run holds besides them (the
+/// allocator's slack, the growth of vectors, the neighbour search's scratch).
+const MEMORY_ROOM: f64 = 1.5;
+
+impl Costs {
+    /// The constants of [`crate::limits`], measured elsewhere.
+    pub fn constants(why: &str) -> Self {
+        let two = |c: f64| [c, c / limits::SPH_TWO_THREAD_SPEEDUP];
+        Self {
+            coupling_step_s: limits::COST_COUPLING_STEP_S,
+            sph2_particle_step_s: two(limits::COST_SPH_PARTICLE_STEP_S),
+            sph3_particle_step_s: two(limits::COST_SPH3_PARTICLE_STEP_S),
+            sph_build_s: [0.0; 2],
+            sph2_bytes_per_particle: limits::MEMORY_PER_PARTICLE,
+            sph3_bytes_per_particle: limits::MEMORY_PER_PARTICLE_3D,
+            base_memory_bytes: limits::MEMORY_BASE,
+            source: format!("the stored constants of src/limits.rs ({why})"),
+            calibrated: false,
+        }
+    }
+
+    fn from_calibration(c: &Calibration, source: String) -> Self {
+        Self {
+            coupling_step_s: c.coupling_step_s,
+            sph2_particle_step_s: c.sph2_particle_step_s,
+            sph3_particle_step_s: c.sph3_particle_step_s,
+            sph_build_s: c.sph_build_s,
+            sph2_bytes_per_particle: c.sph2_bytes_per_particle * MEMORY_ROOM,
+            sph3_bytes_per_particle: c.sph3_bytes_per_particle * MEMORY_ROOM,
+            base_memory_bytes: c.base_memory_bytes,
+            source,
+            calibrated: true,
+        }
+    }
+
+    /// What `slosh run` takes: the stored calibration of this machine, else the constants
+    /// (a run does not stop to measure).
+    pub fn stored_or_constants() -> Self {
+        match load() {
+            Ok((c, p)) => Self::from_calibration(&c, stored_source(&c, &p)),
+            Err(why) => Self::constants(&why),
+        }
+    }
+
+    /// What `slosh check` takes: the stored calibration of this machine, else one
+    /// measured now (and stored), else the constants.
+    pub fn for_check() -> Self {
+        let why = match load() {
+            Ok((c, p)) => return Self::from_calibration(&c, stored_source(&c, &p)),
+            Err(why) => why,
+        };
+        if path().is_none() {
+            return Self::constants(&why);
+        }
+        crate::eprintln!("check: no calibration of this machine ({why}); measuring one (a few seconds)");
+        match measure("slosh check").and_then(|c| store(&c).map(|p| (c, p))) {
+            Ok((c, p)) => Self::from_calibration(&c, format!("this machine's calibration, measured now and stored in `{}`", p.display())),
+            Err(e) => Self::constants(&format!("{why}; measuring failed: {e:#}")),
+        }
+    }
+}
+
+fn stored_source(c: &Calibration, p: &std::path::Path) -> String {
+    format!("this machine's calibration by `{}`, stored in `{}`", c.measured_by, p.display())
+}
+
+/// The calibration file, or `None` when `SLOSH_CALIBRATION=none`.
+pub fn path() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("SLOSH_CALIBRATION") {
+        return (p != "none").then(|| PathBuf::from(p));
+    }
+    let cache = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    Some(cache.join("slosh").join("calibration.json"))
+}
+
+/// This machine: its host name, processor model and the cores the program may use.
+pub fn machine() -> String {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split_once(':')).map(|(_, m)| m.trim().to_string()))
+        .unwrap_or_default();
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{} / {cpu} / {cores} cores", host.trim())
+}
+
+/// The stored calibration of this machine and its file, or why there is none.
+pub fn load() -> std::result::Result<(Calibration, PathBuf), String> {
+    let p = path().ok_or_else(|| "SLOSH_CALIBRATION=none".to_string())?;
+    let text = std::fs::read_to_string(&p).map_err(|_| format!("none stored in `{}`", p.display()))?;
+    let c: Calibration = serde_json::from_str(&text).map_err(|e| format!("`{}` cannot be read: {e}", p.display()))?;
+    if c.machine != machine() {
+        return Err(format!("`{}` is of another machine ({})", p.display(), c.machine));
+    }
+    let finite = [c.coupling_step_s, c.sph2_particle_step_s[0], c.sph2_particle_step_s[1], c.sph3_particle_step_s[0], c.sph3_particle_step_s[1]];
+    if !finite.iter().all(|x| x.is_finite() && *x > 0.0) {
+        return Err(format!("`{}` holds a cost that is not a positive number", p.display()));
+    }
+    Ok((c, p))
+}
+
+/// Stores a calibration (whole or not at all) and returns its file.
+pub fn store(c: &Calibration) -> Result<PathBuf> {
+    let p = path().context("SLOSH_CALIBRATION=none: not stored")?;
+    if let Some(dir) = p.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create `{}`", dir.display()))?;
+    }
+    let tmp = p.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, serde_json::to_string_pretty(c)? + "\n").with_context(|| format!("cannot write `{}`", tmp.display()))?;
+    std::fs::rename(&tmp, &p).with_context(|| format!("cannot write `{}`", p.display()))?;
+    Ok(p)
+}
+
+/// The process's peak resident memory so far [bytes] (VmHWM).
+fn peak_rss_bytes() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+/// Times SPH steps of `cfg` (2D or 3D, every wall particle) on 1 and 2 threads for
+/// about `seconds` each: (s per particle-step on 1 and 2 threads, bytes per particle,
+/// set-up time per particle on 2 threads).
+fn time_sph(cfg: &slosh_fluid::SphConfig, dim: usize, seconds: f64) -> Result<([f64; 2], f64, f64)> {
+    macro_rules! timed {
+        ($s:expr) => {{
+            let t_build = Instant::now();
+            let mut s = $s;
+            s.run_steps(1)?;
+            let build = t_build.elapsed().as_secs_f64();
+            s.run_steps(3)?;
+            let t0 = Instant::now();
+            let mut n = 0usize;
+            while t0.elapsed().as_secs_f64() < seconds || n < 4 {
+                s.run_steps(2)?;
+                n += 2;
+            }
+            let particles = (s.particles().len() + s.wall_positions().len()) as f64;
+            let step = t0.elapsed().as_secs_f64() / n as f64 / particles;
+            Ok::<_, anyhow::Error>((step, s.memory_bytes() as f64 / particles, build / particles - step))
+        }};
+    }
+    let mut cost = [0.0; 2];
+    let (mut bytes, mut build) = (0.0, 0.0);
+    for (k, threads) in [1usize, 2].into_iter().enumerate() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        let kin = slosh_fluid::Kinematics::held(0.0, 0.0, 0.0, 0.0);
+        let (c, b, setup) = pool.install(|| {
+            if dim == 3 {
+                timed!(cfg.build_3d(kin, None).context("calibration set-up")?)
+            } else {
+                timed!(cfg.build(kin).context("calibration set-up")?)
+            }
+        })?;
+        cost[k] = c;
+        (bytes, build) = (b, setup.max(0.0));
+    }
+    Ok((cost, bytes, build))
+}
+
+/// Measures this machine's costs (a few seconds): the empty tank run for 2 s (2000
+/// coupling steps with their rows, in a temporary folder), then the SPHERIC tank with
+/// water released from a 2 degree tilt in 2D (12 across the fill) and in 3D (8 across,
+/// every wall particle).
+pub fn measure(by: &str) -> Result<Calibration> {
+    let dir = std::env::temp_dir().join(format!("slosh-calibration-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let case_file = dir.join("calibration.json");
+    std::fs::write(
+        &case_file,
+        r#"{ "name": "calibration", "end_time": 2.0, "coupling": { "dt": 0.001 },
+             "structure": { "model": "spheric_roll", "mass_motion": { "law": "sinusoid", "amplitude": 0.1, "period": 1.94 } },
+             "output": { "plot": false } }"#,
+    )?;
+    let measured = (|| -> Result<Calibration> {
+        let case = crate::case::Case::load_with(&case_file, &[])?;
+        let t0 = Instant::now();
+        crate::run::run_with(&case, &dir.join("run"), &crate::run::RunOptions { overwrite: true, ..Default::default() })?;
+        let steps = case.n_steps() as f64;
+        // Two RK4 sub-steps a step (0.5 ms in 1 ms): the second is costed apart.
+        let coupling_step_s = (t0.elapsed().as_secs_f64() / steps - limits::COST_RK4_SUBSTEP_S).max(1e-7);
+        let base_memory_bytes = peak_rss_bytes().unwrap_or(limits::MEMORY_BASE);
+        let tilt = 2f64.to_radians();
+        let cfg2 = slosh_fluid::SphConfig { dx: 0.092 / 12.0, phi_fill: tilt, ..Default::default() };
+        let (sph2, b2, build2) = time_sph(&cfg2, 2, 0.4)?;
+        let cfg3 = slosh_fluid::SphConfig { dx: 0.092 / 8.0, phi_fill: tilt, ..Default::default() };
+        let (sph3, b3, build3) = time_sph(&cfg3, 3, 0.6)?;
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+        Ok(Calibration {
+            machine: machine(),
+            measured_by: by.to_string(),
+            unix_time_s: now,
+            coupling_step_s,
+            sph2_particle_step_s: sph2,
+            sph3_particle_step_s: sph3,
+            sph_build_s: [build2, build3],
+            sph2_bytes_per_particle: b2,
+            sph3_bytes_per_particle: b3,
+            base_memory_bytes,
+        })
+    })();
+    let _ = std::fs::remove_dir_all(&dir);
+    measured
+}
