@@ -222,3 +222,11 @@ fn presets_are_priced_and_run_by_name() {
     let s = json(&out_dir.join("summary.json"));
     assert_eq!(s["fluid"]["particles"], 1404, "{s}");
 }
+
+/// The 2D depth friction left on in a 3D tank was reported as `depth_friction.enabled = 1`.
+#[test]
+fn a_switch_is_named_as_the_case_writes_it() {
+    let out = slosh(&["check", "cases/spheric9_water.json", "--set", "fluid.dimension=3"]);
+    assert_fails_with(&out, &["`depth_friction.enabled` = true", "in 3D the walls are real"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("= 1"));
+}

@@ -155,6 +155,11 @@ fn bad(field: &str, value: f64, reason: &str) -> FluidError {
     FluidError::InvalidConfig { field: field.into(), value, reason: reason.into() }
 }
 
+/// A switch that is on where it cannot be (its value printed as `true`).
+fn bad_switch(field: &str, reason: &str) -> FluidError {
+    FluidError::InvalidChoice { field: field.into(), value: "true".into(), reason: reason.into() }
+}
+
 impl SphConfig {
     /// The damping rate [1/s] and added-mass fraction of the front/back wall friction,
     /// `[0, 0]` when it is off. Evaluated at the case's frequency or, by default, at the
@@ -301,10 +306,10 @@ impl SphConfig {
     pub fn validate_3d(&self, reach: Option<f64>) -> Result<(), FluidError> {
         self.validate()?;
         if self.depth_friction.enabled {
-            return Err(bad("depth_friction.enabled", 1.0, "is a 2D model of the front and back walls; in 3D the walls are real"));
+            return Err(bad_switch("depth_friction.enabled", "is a 2D model of the front and back walls; in 3D the walls are real"));
         }
         if self.periodic_x {
-            return Err(bad("periodic_x", 1.0, "is a 2D set-up"));
+            return Err(bad_switch("periodic_x", "is a 2D set-up"));
         }
         if let Some(w) = self.fill_width {
             return Err(bad("fill_width", w, "is a 2D set-up"));

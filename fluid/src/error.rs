@@ -4,6 +4,16 @@
 /// during a run, the time.
 #[derive(Debug, thiserror::Error)]
 pub enum FluidError {
+    /// A switch or choice that cannot be taken (a boolean, printed as `true`/`false`).
+    #[error("invalid fluid setting `{field}` = {value}: {reason}")]
+    InvalidChoice {
+        /// The setting, as named in the case file.
+        field: String,
+        /// Its value, as the case file writes it.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
     /// A configuration value is outside its range.
     #[error("invalid fluid setting `{field}` = {value}: {reason}")]
     InvalidConfig {
