@@ -1150,6 +1150,18 @@ impl<'de, const D: usize> serde::Deserialize<'de> for SolverState<D> {
     }
 }
 
+/// What hears how settling goes: called after each settling step with the time settled
+/// so far and the settling time [s] (the program prints progress with it).
+pub type SettleProgress = fn(f64, f64);
+
+static SETTLE_PROGRESS: std::sync::RwLock<Option<SettleProgress>> = std::sync::RwLock::new(None);
+
+/// Sets (or with `None` clears) the function that hears how settling goes, for every
+/// solver of the process.
+pub fn set_settle_progress(report: Option<SettleProgress>) {
+    *SETTLE_PROGRESS.write().unwrap_or_else(|e| e.into_inner()) = report;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1200,14 +1212,3 @@ mod tests {
     }
 }
 
-/// What hears how settling goes: called after each settling step with the time settled
-/// so far and the settling time [s] (the program prints progress with it).
-pub type SettleProgress = fn(f64, f64);
-
-static SETTLE_PROGRESS: std::sync::RwLock<Option<SettleProgress>> = std::sync::RwLock::new(None);
-
-/// Sets (or with `None` clears) the function that hears how settling goes, for every
-/// solver of the process.
-pub fn set_settle_progress(report: Option<SettleProgress>) {
-    *SETTLE_PROGRESS.write().unwrap_or_else(|e| e.into_inner()) = report;
-}
