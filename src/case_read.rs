@@ -27,6 +27,30 @@ const TAGGED: [(&str, &str, &str); 4] = [
 /// one names the choice, not its field): where each stands and its tag.
 const INNER_TAGGED: [(&str, &str); 2] = [("fluid.damping", "model"), ("coupling.implicit.accelerator", "method")];
 
+/// Choices of the component crates whose variants without settings take no other field
+/// (serde does not refuse one beside such a variant's tag): where each stands, its tag,
+/// and those variants.
+const UNIT_VARIANTS: [(&str, &str, &[&str]); 1] = [("fluid.damping", "model", &["boundary_layer", "none"])];
+
+/// Refuses a field beside the tag of a variant that takes none ([`UNIT_VARIANTS`]).
+fn unit_variants(doc: &Value) -> std::result::Result<(), (Vec<Seg>, String)> {
+    for (at, tag, variants) in UNIT_VARIANTS {
+        let path = key_path(at);
+        let Some(obj) = node_at(doc, &path).and_then(Value::as_object) else { continue };
+        let Some(name) = obj.get(tag).and_then(Value::as_str).filter(|n| variants.contains(n)) else { continue };
+        if let Some(k) = obj.keys().find(|k| *k != tag) {
+            let mut field = path.clone();
+            field.push(Seg::Key(k.clone()));
+            return Err((field, format!("unknown field `{k}`: `{tag}` = \"{name}\" takes no other field")));
+        }
+    }
+    Ok(())
+}
+
+/// Choices written as an object of one field (externally tagged): where each stands and
+/// its fields.
+const ONE_OF: [(&str, &[&str]); 1] = [("fluid.resolution", &["particles_across_depth", "dx"])];
+
 /// What the whole-number fields take, in words (by case-file path; `*` is any key).
 const WHOLE_NUMBERS: [(&str, &str); 8] = [
     ("fluid.cells", "a whole number from 4 to 100000"),
@@ -198,7 +222,7 @@ enum Aim {
 /// and column in the file or the override that set it.
 pub fn read<T: DeserializeOwned>(path: &Path, text: &str, mut doc: Value, overrides: &[String]) -> Result<T> {
     let shown_doc = doc.clone();
-    let (field, msg, aim) = match to_external(&mut doc) {
+    let (field, msg, aim) = match unit_variants(&doc).and_then(|()| to_external(&mut doc)) {
         Err((p, m)) => (p, m, Aim::Value),
         Ok(()) => match serde_path_to_error::deserialize::<_, T>(doc) {
             Ok(v) => return Ok(v),
@@ -220,6 +244,16 @@ pub fn read<T: DeserializeOwned>(path: &Path, text: &str, mut doc: Value, overri
                         field.push(Seg::Key(tag.to_string()));
                     }
                     (field, format!("unknown variant `{name}`, expected {expected}"), Aim::Value)
+                } else if let Some((_, names)) = ONE_OF.iter().find(|(at, _)| *at == field_text).filter(|_| inner.contains("map with a single key")) {
+                    let list = names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(" or ");
+                    let keys: Vec<String> = node_at(&shown_doc, &field).and_then(Value::as_object).map(|m| m.keys().cloned().collect()).unwrap_or_default();
+                    match keys.iter().find(|k| !names.contains(&k.as_str())) {
+                        Some(k) => {
+                            field.push(Seg::Key(k.clone()));
+                            (field, format!("unknown field `{k}`, expected {list}"), Aim::Key)
+                        }
+                        None => (field, format!("takes one field, {list}, not {}", keys.len()), Aim::Value),
+                    }
                 } else if let Some((_, expected)) =
                     inner.strip_prefix("invalid type: ").or_else(|| inner.strip_prefix("invalid value: ")).and_then(|r| r.rsplit_once(", expected "))
                 {

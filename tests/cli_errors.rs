@@ -230,3 +230,57 @@ fn a_switch_is_named_as_the_case_writes_it() {
     assert_fails_with(&out, &["`depth_friction.enabled` = true", "in 3D the walls are real"]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("= 1"));
 }
+
+/// Every object of every shipped case, the custom liquid's included, refuses a field it
+/// does not know, naming it by its path at its line (read through the library: one
+/// mutation per object of each case).
+#[test]
+fn every_object_of_every_case_refuses_an_unknown_field() {
+    fn objects(v: &serde_json::Value, here: &str, out: &mut Vec<String>) {
+        if let serde_json::Value::Object(m) = v {
+            // Maps whose keys are names of the case's own (FMU variables, components).
+            if !(here.ends_with("parameters") || here.ends_with("substeps")) {
+                out.push(here.to_string());
+            }
+            for (k, x) in m {
+                objects(x, &if here.is_empty() { k.clone() } else { format!("{here}.{k}") }, out);
+            }
+        }
+    }
+    let d = tempfile::tempdir().unwrap();
+    let mut files: Vec<std::path::PathBuf> = ["cases", "cases/verify"]
+        .iter()
+        .flat_map(|dir| std::fs::read_dir(root().join(dir)).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    // A case with a custom liquid.
+    let custom = d.path().join("custom.json");
+    std::fs::write(&custom, sw_case(r#"{"density": 998, "dynamic_viscosity": 0.001}"#, "50")).unwrap();
+    files.push(custom);
+    let mut tried = 0;
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut paths = Vec::new();
+        objects(&doc, "", &mut paths);
+        for p in paths {
+            let mut v = doc.clone();
+            let mut node = &mut v;
+            for k in p.split('.').filter(|k| !k.is_empty()) {
+                node = node.get_mut(k).unwrap();
+            }
+            node.as_object_mut().unwrap().insert("zz_typo".into(), serde_json::json!(1));
+            // Written beside the original, so that its relative files resolve.
+            let mutated = file.with_file_name(format!("zz_mutated_{}_{tried}.json", std::process::id()));
+            std::fs::write(&mutated, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+            let r = slosh::case::Case::load_with(&mutated, &[]);
+            std::fs::remove_file(&mutated).unwrap();
+            let e = format!("{:#}", r.expect_err(&format!("{}: `{p}.zz_typo` was accepted", file.display())));
+            let field = if p.is_empty() { "`zz_typo`".to_string() } else { format!("`{p}.zz_typo`") };
+            assert!(e.contains(&field) && e.contains("unknown field") && e.contains("line "), "{}: {e}", file.display());
+            tried += 1;
+        }
+    }
+    assert!(tried > 100, "{tried}");
+}
