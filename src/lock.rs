@@ -96,13 +96,29 @@ fn take(path: &Path) -> Result<File> {
         }
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
         let cmd: Vec<String> = std::env::args().collect();
-        let me = format!("process {} (`{}`), since {} s after the Unix epoch", std::process::id(), cmd.join(" "), now);
+        let me = format!("process {} (`{}`), since {}", std::process::id(), cmd.join(" "), utc(now));
         f.set_len(0)?;
         f.rewind()?;
         f.write_all(me.as_bytes())?;
         f.flush()?;
         return Ok(f);
     }
+}
+
+/// Seconds since the Unix epoch as `YYYY-MM-DD hh:mm:ss UTC` (days to a civil date:
+/// H. Hinnant's algorithm).
+fn utc(secs: u64) -> String {
+    let (days, rem) = ((secs / 86400) as i64, secs % 86400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02} UTC", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
 impl Drop for FolderLock {
@@ -134,6 +150,12 @@ impl Drop for FolderLock {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn times_read_as_utc() {
+        assert_eq!(utc(0), "1970-01-01 00:00:00 UTC");
+        assert_eq!(utc(951_782_400 + 3661), "2000-02-29 01:01:01 UTC");
+    }
 
     #[test]
     fn a_folder_is_held_reentrantly_and_released() {

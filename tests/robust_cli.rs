@@ -492,7 +492,7 @@ fn an_output_folder_is_held_by_one_writer_at_a_time() {
     ok(&slosh(&run_args(o, &["--set", "end_time=0.5"])));
     assert!(!out.join(slosh::lock::LOCK_FILE).exists(), "released at the end");
     // A stale lock file (its process ended without removing it) is taken over.
-    std::fs::write(out.join(slosh::lock::LOCK_FILE), "process 4000000 (`slosh run`), since 0 s after the Unix epoch").unwrap();
+    std::fs::write(out.join(slosh::lock::LOCK_FILE), "process 4000000 (`slosh run`), since 1970-01-01 00:00:00 UTC").unwrap();
     let r = slosh(&run_args(o, &["--set", "end_time=0.5", "--overwrite"]));
     ok(&r);
     assert!(stderr(&r).contains("has ended") && stderr(&r).contains("4000000"), "{}", stderr(&r));
