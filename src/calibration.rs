@@ -1,5 +1,5 @@
 //! The per-step costs of this machine, for [`crate::limits::estimate`]: measured in a few
-//! seconds (the roll model's coupling step through a real run of the empty tank, the 2D
+//! seconds (the roll model's coupling step through real runs of the empty tank, the 2D
 //! and the 3D SPH solver's particle-step on one and two threads, their memory per
 //! particle, the program's own memory), stored as JSON, and taken back while the machine
 //! is the same (host, processor, cores). `slosh bench` measures and stores it; `slosh
@@ -30,6 +30,9 @@ pub struct Calibration {
     /// Wall time of one coupling step of the roll model with its CSV row, besides its
     /// RK4 sub-steps [s].
     pub coupling_step_s: f64,
+    /// Wall time of one further RK4 sub-step of the roll model [s].
+    #[serde(default)]
+    pub rk4_substep_s: f64,
     /// Wall time per 2D SPH particle (fluid or wall) and step, on 1 and 2 threads [s].
     pub sph2_particle_step_s: [f64; 2],
     /// Likewise in 3D, every wall particle kept [s].
@@ -50,6 +53,12 @@ pub struct Calibration {
 pub struct Costs {
     /// See [`limits::COST_COUPLING_STEP_S`].
     pub coupling_step_s: f64,
+    /// See [`limits::COST_RK4_SUBSTEP_S`].
+    pub rk4_substep_s: f64,
+    /// This machine's speed against the one the constants were measured on (the coupling
+    /// step's cost over [`limits::COST_COUPLING_STEP_S`]): the linear-sloshing and
+    /// shallow-water constants, which are not measured, are scaled by it.
+    pub speed_factor: f64,
     /// See [`limits::COST_SPH_PARTICLE_STEP_S`]; on 1 and on 2 or more threads.
     pub sph2_particle_step_s: [f64; 2],
     /// See [`limits::COST_SPH3_PARTICLE_STEP_S`]; on 1 and on 2 or more threads.
@@ -78,6 +87,8 @@ impl Costs {
         let two = |c: f64| [c, c / limits::SPH_TWO_THREAD_SPEEDUP];
         Self {
             coupling_step_s: limits::COST_COUPLING_STEP_S,
+            rk4_substep_s: limits::COST_RK4_SUBSTEP_S,
+            speed_factor: 1.0,
             sph2_particle_step_s: two(limits::COST_SPH_PARTICLE_STEP_S),
             sph3_particle_step_s: two(limits::COST_SPH3_PARTICLE_STEP_S),
             sph_build_s: [0.0; 2],
@@ -92,6 +103,8 @@ impl Costs {
     fn from_calibration(c: &Calibration, source: String) -> Self {
         Self {
             coupling_step_s: c.coupling_step_s,
+            rk4_substep_s: if c.rk4_substep_s > 0.0 { c.rk4_substep_s } else { limits::COST_RK4_SUBSTEP_S },
+            speed_factor: c.coupling_step_s / limits::COST_COUPLING_STEP_S,
             sph2_particle_step_s: c.sph2_particle_step_s,
             sph3_particle_step_s: c.sph3_particle_step_s,
             sph_build_s: c.sph_build_s,
@@ -189,48 +202,55 @@ fn peak_rss_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
-/// Times SPH steps of `cfg` (2D or 3D, every wall particle) on 1 and 2 threads for
-/// about `seconds` each: (s per particle-step on 1 and 2 threads, bytes per particle,
-/// set-up time per particle on 2 threads).
+/// Times SPH steps of `cfg` (2D or 3D, every wall particle) on 1 and 2 threads, in
+/// alternating windows for about `seconds` in all, so that both see the same load: (the
+/// median s per particle-step on 1 and 2 threads, bytes per particle, set-up time per
+/// particle).
 fn time_sph(cfg: &slosh_fluid::SphConfig, dim: usize, seconds: f64) -> Result<([f64; 2], f64, f64)> {
+    let pools = [rayon::ThreadPoolBuilder::new().num_threads(1).build()?, rayon::ThreadPoolBuilder::new().num_threads(2).build()?];
+    let window = seconds / 8.0;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
     macro_rules! timed {
         ($s:expr) => {{
             let t_build = Instant::now();
             let mut s = $s;
             s.run_steps(1)?;
             let build = t_build.elapsed().as_secs_f64();
-            s.run_steps(3)?;
-            let t0 = Instant::now();
-            let mut n = 0usize;
-            while t0.elapsed().as_secs_f64() < seconds || n < 4 {
-                s.run_steps(2)?;
-                n += 2;
-            }
             let particles = (s.particles().len() + s.wall_positions().len()) as f64;
-            let step = t0.elapsed().as_secs_f64() / n as f64 / particles;
-            Ok::<_, anyhow::Error>((step, s.memory_bytes() as f64 / particles, build / particles - step))
+            let mut samples = [Vec::new(), Vec::new()];
+            let t0 = Instant::now();
+            while t0.elapsed().as_secs_f64() < seconds || samples[0].len() < 3 {
+                for (k, pool) in pools.iter().enumerate() {
+                    let tk = Instant::now();
+                    let mut n = 0usize;
+                    while tk.elapsed().as_secs_f64() < window || n < 1 {
+                        pool.install(|| s.run_steps(1))?;
+                        n += 1;
+                    }
+                    samples[k].push(tk.elapsed().as_secs_f64() / n as f64 / particles);
+                }
+            }
+            let [one, two] = samples;
+            let (one, two) = (median(one), median(two));
+            // Two threads are never slower than one for long: a window that says so was
+            // another process's.
+            Ok::<_, anyhow::Error>(([one, two.min(one)], s.memory_bytes() as f64 / particles, (build / particles - one).max(0.0)))
         }};
     }
-    let mut cost = [0.0; 2];
-    let (mut bytes, mut build) = (0.0, 0.0);
-    for (k, threads) in [1usize, 2].into_iter().enumerate() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-        let kin = slosh_fluid::Kinematics::held(0.0, 0.0, 0.0, 0.0);
-        let (c, b, setup) = pool.install(|| {
-            if dim == 3 {
-                timed!(cfg.build_3d(kin, None).context("calibration set-up")?)
-            } else {
-                timed!(cfg.build(kin).context("calibration set-up")?)
-            }
-        })?;
-        cost[k] = c;
-        (bytes, build) = (b, setup.max(0.0));
+    let kin = slosh_fluid::Kinematics::held(0.0, 0.0, 0.0, 0.0);
+    if dim == 3 {
+        timed!(cfg.build_3d(kin, None).context("calibration set-up")?)
+    } else {
+        timed!(cfg.build(kin).context("calibration set-up")?)
     }
-    Ok((cost, bytes, build))
 }
 
-/// Measures this machine's costs (a few seconds): the empty tank run for 2 s (2000
-/// coupling steps with their rows, in a temporary folder), then the SPHERIC tank with
+/// Measures this machine's costs (a few seconds): the roll model's tank run for 0.5 s and
+/// for 2.5 s (500 and 2500 coupling steps with their rows, in a temporary folder; the
+/// latter again with ten RK4 sub-steps a step instead of two), then the SPHERIC tank with
 /// water released from a 2 degree tilt in 2D (12 across the fill) and in 3D (8 across,
 /// every wall particle).
 pub fn measure(by: &str) -> Result<Calibration> {
@@ -244,24 +264,34 @@ pub fn measure(by: &str) -> Result<Calibration> {
              "output": { "plot": false } }"#,
     )?;
     let measured = (|| -> Result<Calibration> {
-        let case = crate::case::Case::load_with(&case_file, &[])?;
-        let t0 = Instant::now();
-        crate::run::run_with(&case, &dir.join("run"), &crate::run::RunOptions { overwrite: true, ..Default::default() })?;
-        let steps = case.n_steps() as f64;
+        // Runs of 0.5 s and 2.5 s: their difference is the steps' cost without the run's
+        // fixed costs (building, the summary); 2.5 s again with ten RK4 sub-steps a step
+        // instead of two: the sub-step's cost.
+        let mut walls = Vec::new();
+        for (end, sub) in [(0.5, 0.0005), (2.5, 0.0005), (2.5, 0.0001)] {
+            let sets = [format!("end_time={end}"), format!("structure.max_substep={sub}")];
+            let case = crate::case::Case::load_with(&case_file, &sets)?;
+            let t0 = Instant::now();
+            crate::run::run_with(&case, &dir.join("run"), &crate::run::RunOptions { overwrite: true, ..Default::default() })?;
+            walls.push((case.n_steps() as f64, t0.elapsed().as_secs_f64()));
+        }
+        let per_step = (walls[1].1 - walls[0].1) / (walls[1].0 - walls[0].0);
+        let rk4_substep_s = ((walls[2].1 - walls[1].1) / (8.0 * walls[1].0)).max(1e-8);
         // Two RK4 sub-steps a step (0.5 ms in 1 ms): the second is costed apart.
-        let coupling_step_s = (t0.elapsed().as_secs_f64() / steps - limits::COST_RK4_SUBSTEP_S).max(1e-7);
+        let coupling_step_s = (per_step - rk4_substep_s).max(1e-7);
         let base_memory_bytes = peak_rss_bytes().unwrap_or(limits::MEMORY_BASE);
         let tilt = 2f64.to_radians();
         let cfg2 = slosh_fluid::SphConfig { dx: 0.092 / 12.0, phi_fill: tilt, ..Default::default() };
-        let (sph2, b2, build2) = time_sph(&cfg2, 2, 0.4)?;
+        let (sph2, b2, build2) = time_sph(&cfg2, 2, 1.0)?;
         let cfg3 = slosh_fluid::SphConfig { dx: 0.092 / 8.0, phi_fill: tilt, ..Default::default() };
-        let (sph3, b3, build3) = time_sph(&cfg3, 3, 0.6)?;
+        let (sph3, b3, build3) = time_sph(&cfg3, 3, 1.2)?;
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
         Ok(Calibration {
             machine: machine(),
             measured_by: by.to_string(),
             unix_time_s: now,
             coupling_step_s,
+            rk4_substep_s,
             sph2_particle_step_s: sph2,
             sph3_particle_step_s: sph3,
             sph_build_s: [build2, build3],

@@ -147,6 +147,22 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
     let mut c = Cost { span_s: span, coupling_steps: steps, costs_source: costs.source.clone(), ..Default::default() };
     let mut wall = steps * costs.coupling_step_s;
     let mut memory = costs.base_memory_bytes + steps * MEMORY_PER_STEP;
+    // The tables the run reads (mass motion, prescribed roll, moment, reference) are held
+    // as numbers besides their text while read: about their size each (measured with
+    // the SPHERIC record, read twice by the liquid cases).
+    let mut tables: Vec<&std::path::Path> = Vec::new();
+    match &case.structure {
+        StructureConfig::SphericRoll { mass_motion: crate::case::MassMotionConfig::Table { file, .. }, .. } => tables.push(file),
+        StructureConfig::Prescribed { motion: crate::case::PrescribedConfig::Table { file, .. } } => tables.push(file),
+        _ => {}
+    }
+    if let Some(FluidConfig::Table { file, .. }) = &case.fluid {
+        tables.push(file);
+    }
+    if let Some(r) = &case.reference {
+        tables.push(&r.file);
+    }
+    memory += tables.iter().filter_map(|f| std::fs::metadata(case.resolve(f)).ok()).map(|m| m.len() as f64).sum::<f64>();
     let every = case.output.every.max(1) as f64;
     let mut output = (steps / every) * 230.0;
     let max_substep = match &case.structure {
@@ -156,7 +172,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
     if let Some(h) = max_substep {
         let per_step = (dt / (h * sub("structure"))).ceil().max(1.0) * sub("structure");
         c.structure_substeps = steps * per_step;
-        wall += steps * (per_step - 1.0).max(0.0) * COST_RK4_SUBSTEP_S;
+        wall += steps * (per_step - 1.0).max(0.0) * costs.rk4_substep_s;
     }
     if case.coupling.scheme == crate::case::SchemeName::Implicit {
         // Typically a few sweeps per step, one coupling.csv row each.
@@ -194,7 +210,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
             }
         }
         Some(FluidConfig::LinearSloshing { modes, .. }) => {
-            wall += steps * sub("fluid") * *modes as f64 * COST_MODE_STEP_S;
+            wall += steps * sub("fluid") * *modes as f64 * COST_MODE_STEP_S * costs.speed_factor;
         }
         Some(FluidConfig::ShallowWater { tank, cells, cfl, time_scheme, .. }) => {
             // The CFL step for shallow-water waves on the fill plus a 1 m/s flow,
@@ -202,9 +218,9 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
             let n = *cells as f64;
             let wave = (9.81 * tank.fill).sqrt() + 1.0;
             let sw_dt = (time_scheme.ssp_coefficient() * cfl * tank.length / n / wave).min(dt / sub("fluid"));
-            wall += (span / sw_dt).ceil() * 3.0 * n * COST_SW_CELL_STAGE_S;
+            wall += (span / sw_dt).ceil() * 3.0 * n * COST_SW_CELL_STAGE_S * costs.speed_factor;
         }
-        _ => wall += steps * sub("fluid") * COST_RK4_SUBSTEP_S,
+        _ => wall += steps * sub("fluid") * costs.rk4_substep_s,
     }
     c.memory_bytes = memory;
     c.output_bytes = output;

@@ -564,20 +564,35 @@ fn check_estimates_from_this_machines_calibration() {
     assert!(String::from_utf8_lossy(&text.stdout).contains("per-step costs:   this machine's calibration"));
 
     let three_d = ["cases/spheric9_water.json", "--preset", "3d", "--set", "end_time=0.01", "--set", "fluid.settling_time=0.004", "--set", "output.plot=false"];
-    for (k, args) in [&two_d[..], &three_d[..]].into_iter().enumerate() {
-        let est = check_json(args, cal.as_os_str())["estimate"].clone();
-        let out = d.path().join(format!("run{k}"));
-        let mut a = vec!["run", "--out", out.to_str().unwrap()];
-        a.extend_from_slice(args);
-        let r = slosh_with(&a, cal.as_os_str());
-        ok(&r);
-        let settling: Vec<String> = stderr(&r).lines().filter(|l| l.starts_with("settling: ")).map(str::to_string).collect();
-        assert!(settling.len() >= 2, "no settling progress: {}", stderr(&r));
-        let s = json(&out.join("summary.json"));
-        let (wall, peak) = (s["wall_time_s"].as_f64().unwrap(), s["peak_memory_mb"].as_f64().unwrap() * 1.048576);
-        let (we, pe) = (est["wall_time_s"].as_f64().unwrap(), est["peak_memory_mb"].as_f64().unwrap());
-        eprintln!("{}D: wall {wall:.2} s, estimated {we:.2} s; peak {peak:.1} MB, estimated {pe:.1} MB", k + 2);
-        assert!(we / wall < 2.0 && wall / we < 2.0, "{}D wall time {wall} s, estimated {we} s", k + 2);
-        assert!(pe / peak < 2.0 && peak / pe < 2.0, "{}D peak memory {peak} MB, estimated {pe} MB", k + 2);
+    // On one thread: the other tests running beside this one take a second core's worth
+    // from a two-thread run at times, and so from its calibration (the stored costs of
+    // both thread counts are measured side by side).
+    let one = |a: &[&'static str]| [a, &["--set", "fluid.threads=1"][..]].concat();
+    for (k, args) in [one(&two_d), one(&three_d)].iter().enumerate() {
+        // The load of the machine (the other tests among it) changes between the
+        // calibration and the run: up to three tries, each calibrated just before its run.
+        let mut last = String::new();
+        for attempt in 0..3 {
+            let cal = d.path().join(format!("calibration_{k}_{attempt}.json"));
+            let est = check_json(args, cal.as_os_str())["estimate"].clone();
+            let out = d.path().join(format!("run{k}_{attempt}"));
+            let mut a = vec!["run", "--out", out.to_str().unwrap()];
+            a.extend_from_slice(args);
+            let r = slosh_with(&a, cal.as_os_str());
+            ok(&r);
+            let settling = stderr(&r).lines().filter(|l| l.starts_with("settling: ")).count();
+            assert!(settling >= 2, "no settling progress: {}", stderr(&r));
+            let s = json(&out.join("summary.json"));
+            let (wall, peak) = (s["wall_time_s"].as_f64().unwrap(), s["peak_memory_mb"].as_f64().unwrap() * 1.048576);
+            let (we, pe) = (est["wall_time_s"].as_f64().unwrap(), est["peak_memory_mb"].as_f64().unwrap());
+            last = format!("{}D: wall {wall:.2} s, estimated {we:.2} s; peak {peak:.1} MB, estimated {pe:.1} MB", k + 2);
+            eprintln!("{last}");
+            assert!(pe / peak < 2.0 && peak / pe < 2.0, "{last}");
+            if we / wall < 2.0 && wall / we < 2.0 {
+                last.clear();
+                break;
+            }
+        }
+        assert!(last.is_empty(), "not within a factor 2 in three tries: {last}");
     }
 }
