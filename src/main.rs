@@ -2,6 +2,8 @@
 //! command line over the `slosh` library (argument parsing and dispatch only).
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)] // units in brackets and <placeholders> are help text for clap
 
+// Printing that does not panic on a closed stdout or stderr (`slosh run ... | head`).
+use slosh::{eprintln, print, println};
 use slosh::{analyse, bench, benchmark, build, case, fmu_cmd, identify, limits, num, run, stability, sweep, validate};
 
 use std::path::PathBuf;
@@ -60,6 +62,10 @@ enum Command {
         /// output size); see `slosh check`.
         #[arg(long)]
         force: bool,
+        /// Apply a preset's overrides first (`cases/presets/<NAME>.json`: default, fine,
+        /// 3d, 3d-fine; or a file), those that apply to the case; `--set` comes after.
+        #[arg(long, value_name = "NAME", conflicts_with = "resume")]
+        preset: Option<String>,
     },
     /// Sweep one parameter and judge the coupling's stability at each value:
     /// writes stability.csv and stability.png.
@@ -330,6 +336,13 @@ enum Command {
         /// Accept a case beyond the soft limits, as `run --force` would.
         #[arg(long)]
         force: bool,
+        /// Apply a preset's overrides first, as for `run`.
+        #[arg(long, value_name = "NAME")]
+        preset: Option<String>,
+        /// Print the whole check as one JSON object (`estimate.wall_time_s`,
+        /// `estimate.peak_memory_mb`, ...).
+        #[arg(long)]
+        json: bool,
     },
     /// FMI: export the roll model, or a case's liquid, as FMI 2.0 and 3.0 FMUs; time the roll FMU.
     ///
@@ -371,13 +384,14 @@ fn install_interrupt_handler() {
 fn real_main() -> Result<bool> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, out, quiet, checkpoint_every, resume, until, overrides, overwrite, force } => {
+        Command::Run { case, out, quiet, checkpoint_every, resume, until, overrides, overwrite, force, preset } => {
             install_interrupt_handler();
             let r = match (resume, case) {
                 (Some(dir), _) => {
                     run::resume(&dir, !quiet, until, force, false, &overrides)?
                 }
                 (None, Some(case)) => {
+                    let overrides = benchmark::with_preset(&case, preset.as_deref(), &overrides)?;
                     let c = case::Case::load_with(&case, &overrides)?;
                     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&c.name));
                     if let Some(s) = checkpoint_every {
@@ -467,7 +481,7 @@ fn real_main() -> Result<bool> {
             // A condition stopped by SIGINT or SIGTERM writes its summary and checkpoint
             // and stops the benchmark (continue with --resume).
             install_interrupt_handler();
-            let preset_file = PathBuf::from("cases/presets").join(format!("{preset}.json"));
+            let preset_file = benchmark::preset_file(&preset, Some(&conditions[0].case))?;
             let mut all = benchmark::preset_overrides(&preset_file)?;
             all.extend(overrides);
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(format!("benchmark_{name}_{preset}")));
@@ -530,6 +544,12 @@ fn real_main() -> Result<bool> {
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&serde_json::json!({ "released": rel, "driven": drv, "shallow_water": sw }))?)?;
             }
+            // The costs `slosh check` estimates with, measured and stored for this machine.
+            let cal = slosh::calibration::measure("slosh bench")?;
+            match slosh::calibration::store(&cal) {
+                Ok(p) => println!("\ncalibration of this machine for `slosh check` stored in `{}`", p.display()),
+                Err(e) => eprintln!("calibration not stored: {e:#}"),
+            }
             Ok(true)
         }
         Command::Analyse { case, mut runs, window, out, overrides } => {
@@ -558,6 +578,8 @@ fn real_main() -> Result<bool> {
             install_interrupt_handler();
             let t0 = std::time::Instant::now();
             let out = out.or_else(|| merge.clone()).unwrap_or_else(|| PathBuf::from("results").join(format!("validate_{name}")));
+            // The study's folder is its alone while it runs.
+            let _hold = slosh::lock::hold(&out)?;
             let s = validate::Settings {
                 models: validate::names("--models", &models, &validate::MODELS)?,
                 liquids: validate::names("--liquids", &liquids, &validate::LIQUIDS)?,
@@ -602,18 +624,43 @@ fn real_main() -> Result<bool> {
             }
             Ok(true)
         }
-        Command::Check { case, overrides, force } => {
+        Command::Check { case, overrides, force, preset, json } => {
+            let overrides = benchmark::with_preset(&case, preset.as_deref(), &overrides)?;
             let c = case::Case::load_with(&case, &overrides)?;
-            // The cost first: nothing is built that cannot fit.
-            let cost = limits::estimate(&c, None);
+            // The cost first: nothing is built that cannot fit. What the machine cannot
+            // hold is refused before any calibration is measured.
+            limits::estimate(&c, None).enforce(true).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
+            let costs = slosh::calibration::Costs::for_check();
+            let cost = limits::estimate_with(&c, None, &costs);
             let report = cost.report();
-            cost.enforce(force).map_err(|e| anyhow::anyhow!("{}: {e}
-{report}", case.display()))?;
+            cost.enforce(force).map_err(|e| anyhow::anyhow!("{}: {e}\n{report}", case.display()))?;
             build::check_like_run(&c)?;
-            println!("{}: ok ({} s, coupling step {} s)", case.display(), num::fmt(c.end_time - c.start_time), num::fmt(c.coupling.dt));
-            print!("{report}");
+            if json {
+                let v = serde_json::json!({
+                    "case": case.display().to_string(),
+                    "name": c.name,
+                    "ok": true,
+                    "overrides": overrides,
+                    "start_time_s": c.start_time,
+                    "end_time_s": c.end_time,
+                    "coupling_dt_s": c.coupling.dt,
+                    "estimate": cost.to_json(),
+                    "costs": costs,
+                });
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            } else {
+                println!("{}: ok ({} s, coupling step {} s)", case.display(), num::fmt(c.end_time - c.start_time), num::fmt(c.coupling.dt));
+                print!("{report}");
+            }
             Ok(true)
         }
-        Command::Fmu { command } => fmu_cmd::run(command, &FMU_LIBRARIES).map(|()| true),
+        Command::Fmu { command } => {
+            // An export holds its folder as a run does.
+            let _hold = match &command {
+                fmu_cmd::FmuCommand::Export { out, .. } => Some(slosh::lock::hold(out)?),
+                _ => None,
+            };
+            fmu_cmd::run(command, &FMU_LIBRARIES).map(|()| true)
+        }
     }
 }

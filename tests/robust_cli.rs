@@ -436,3 +436,163 @@ fn a_3d_run_resumed_with_its_walls_added_is_the_run_with_them_all() {
     assert_eq!(sa["fluid"]["wall_particles"], sb["fluid"]["wall_particles"]);
     assert!(sa["fluid"]["wall_particles"].as_u64().unwrap() > 40_000, "{sa}");
 }
+
+/// `slosh run ... | head -2` panicked at the end ("failed printing to stdout: Broken
+/// pipe", exit 101): with stdout and stderr closed the run goes on, exits 0 and its files
+/// are whole.
+#[test]
+fn a_closed_stdout_or_stderr_ends_no_run() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(["run", "cases/spheric9_empty.json", "--set", "end_time=2", "--set", "output.plot=false", "--out", out.to_str().unwrap()])
+        .env("SLOSH_PROGRESS_SECONDS", "0")
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Both pipes' readers gone before the program writes a line.
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "exit {:?}", status.code());
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "completed", "{s}");
+    let t = &columns(&out.join("timeseries.csv"), &["t_s"])[0];
+    assert_eq!(t.len(), 2001);
+    assert_eq!(t[2000], 2.0);
+}
+
+/// Two runs into one folder: the folder is held by the first (here this test, through the
+/// library), and a run, resume, study or export into it is refused at once naming the
+/// holder; released, the folder is free again; the lock file of a process that has ended
+/// is taken over.
+#[test]
+fn an_output_folder_is_held_by_one_writer_at_a_time() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let o = out.to_str().unwrap();
+    let held = slosh::lock::hold(&out).unwrap();
+    let me = format!("process {}", std::process::id());
+    let t0 = Instant::now();
+    let refused = [
+        slosh(&run_args(o, &["--set", "end_time=0.5"])),
+        slosh(&["run", "--resume", o, "--quiet"]),
+        slosh(&["sweep", "cases/spheric9_empty.json", "--param", "end_time", "--values", "0.1,0.2", "--out", o, "--quiet"]),
+        slosh(&["fmu", "export", "--out", o]),
+    ];
+    for r in &refused {
+        assert_fails_with(r, &["is held by another slosh", &me]);
+    }
+    assert!(t0.elapsed() < Duration::from_secs(20), "refused at once");
+    assert!(!out.join("summary.json").exists() && !out.join("timeseries.csv").exists(), "nothing written");
+    drop(held);
+    assert!(!out.join(slosh::lock::LOCK_FILE).exists());
+    ok(&slosh(&run_args(o, &["--set", "end_time=0.5"])));
+    assert!(!out.join(slosh::lock::LOCK_FILE).exists(), "released at the end");
+    // A stale lock file (its process ended without removing it) is taken over.
+    std::fs::write(out.join(slosh::lock::LOCK_FILE), "process 4000000 (`slosh run`), since 1970-01-01 00:00:00 UTC").unwrap();
+    let r = slosh(&run_args(o, &["--set", "end_time=0.5", "--overwrite"]));
+    ok(&r);
+    assert!(stderr(&r).contains("has ended") && stderr(&r).contains("4000000"), "{}", stderr(&r));
+}
+
+/// Killed at any moment (SIGKILL, no chance to flush), a run leaves `timeseries.csv`
+/// ending at the end of a row: no torn row that a reader would take for data.
+#[test]
+fn a_killed_run_leaves_no_torn_row() {
+    let d = tempfile::tempdir().unwrap();
+    for k in 0..3 {
+        let out = d.path().join(format!("r{k}"));
+        let ts = out.join("timeseries.csv");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+            .args(run_args(out.to_str().unwrap(), &["--set", "end_time=1000", "--set", "structure.mass_motion.beyond_end=hold", "--set", "output.plot=false", "--force"]))
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        while std::fs::metadata(&ts).map(|m| m.len()).unwrap_or(0) < 100_000 + 37_000 * k && t0.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let text = std::fs::read_to_string(&ts).unwrap();
+        assert!(text.len() > 100_000, "{}", text.len());
+        assert!(text.ends_with('\n'), "a torn last row: {:?}", &text[text.len() - 80..]);
+        let n = text.lines().next().unwrap().split(',').count();
+        assert!(text.lines().all(|l| l.split(',').count() == n));
+    }
+}
+
+/// `slosh check` estimated 6.2 min and 160 MB for a 3D run that took 17.5 s and 15.6 MB:
+/// its costs were constants from another machine. Now it measures this machine on first
+/// use (stored, then taken back), says which costs it used, prints the whole check as
+/// JSON with `--json`, and lands within a factor of 2 of a 2D and a 3D run's wall time
+/// and peak memory; the SPH settling shows its progress as the run does.
+#[test]
+fn check_estimates_from_this_machines_calibration() {
+    let d = tempfile::tempdir().unwrap();
+    let cal = d.path().join("calibration.json");
+    let slosh_with = |args: &[&str], cal: &std::ffi::OsStr| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+            .args(args)
+            .env("SLOSH_CALIBRATION", cal)
+            .env("SLOSH_PROGRESS_SECONDS", "0")
+            .current_dir(root())
+            .output()
+            .unwrap()
+    };
+    let check_json = |args: &[&str], cal: &std::ffi::OsStr| -> serde_json::Value {
+        let mut a = vec!["check", "--json"];
+        a.extend_from_slice(args);
+        let r = slosh_with(&a, cal);
+        ok(&r);
+        serde_json::from_slice(&r.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&r.stdout)))
+    };
+    let two_d = ["cases/spheric9_water.json", "--set", "end_time=0.06", "--set", "fluid.settling_time=0.02", "--set", "output.plot=false"];
+    let first = check_json(&two_d, cal.as_os_str());
+    assert!(first["costs"]["calibrated"] == true && cal.is_file(), "{first}");
+    assert!(first["estimate"]["costs_from"].as_str().unwrap().contains("measured now"), "{first}");
+    let again = check_json(&two_d, cal.as_os_str());
+    assert!(again["estimate"]["costs_from"].as_str().unwrap().contains("stored in"), "{again}");
+    let fallback = check_json(&two_d, std::ffi::OsStr::new("none"));
+    assert!(fallback["estimate"]["costs_from"].as_str().unwrap().contains("stored constants of src/limits.rs"), "{fallback}");
+    let text = slosh_with(&["check", two_d[0]], cal.as_os_str());
+    assert!(String::from_utf8_lossy(&text.stdout).contains("per-step costs:   this machine's calibration"));
+
+    let three_d = ["cases/spheric9_water.json", "--preset", "3d", "--set", "end_time=0.01", "--set", "fluid.settling_time=0.004", "--set", "output.plot=false"];
+    // On one thread: the other tests running beside this one take a second core's worth
+    // from a two-thread run at times, and so from its calibration (the stored costs of
+    // both thread counts are measured side by side).
+    let one = |a: &[&'static str]| [a, &["--set", "fluid.threads=1"][..]].concat();
+    for (k, args) in [one(&two_d), one(&three_d)].iter().enumerate() {
+        // The load of the machine (the other tests among it) changes between the
+        // calibration and the run: up to three tries, each calibrated just before its run.
+        let mut last = String::new();
+        for attempt in 0..3 {
+            let cal = d.path().join(format!("calibration_{k}_{attempt}.json"));
+            let est = check_json(args, cal.as_os_str())["estimate"].clone();
+            let out = d.path().join(format!("run{k}_{attempt}"));
+            let mut a = vec!["run", "--out", out.to_str().unwrap()];
+            a.extend_from_slice(args);
+            let r = slosh_with(&a, cal.as_os_str());
+            ok(&r);
+            let settling = stderr(&r).lines().filter(|l| l.starts_with("settling: ")).count();
+            assert!(settling >= 2, "no settling progress: {}", stderr(&r));
+            let s = json(&out.join("summary.json"));
+            let (wall, peak) = (s["wall_time_s"].as_f64().unwrap(), s["peak_memory_mb"].as_f64().unwrap() * 1.048576);
+            let (we, pe) = (est["wall_time_s"].as_f64().unwrap(), est["peak_memory_mb"].as_f64().unwrap());
+            last = format!("{}D: wall {wall:.2} s, estimated {we:.2} s; peak {peak:.1} MB, estimated {pe:.1} MB", k + 2);
+            eprintln!("{last}");
+            assert!(pe / peak < 2.0 && peak / pe < 2.0, "{last}");
+            if we / wall < 2.0 && wall / we < 2.0 {
+                last.clear();
+                break;
+            }
+        }
+        assert!(last.is_empty(), "not within a factor 2 in three tries: {last}");
+    }
+}
