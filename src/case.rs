@@ -257,13 +257,24 @@ pub enum BeyondEnd {
 /// moment) covers it from `start_time` to `end_time`, unless it says `"beyond_end": "hold"`.
 pub fn check_tables(case: &Case) -> Result<()> {
     let mut tables: Vec<(&str, &Path, &str, BeyondEnd)> = Vec::new();
+    let default_t = "t_s";
     match &case.structure {
         StructureConfig::SphericRoll { mass_motion: MassMotionConfig::Table { file, columns, beyond_end, period }, .. } => {
             if *beyond_end != BeyondEnd::Hold {
-                // The table as it will be played: stretched when a period is given.
-                let table = crate::build::mass_table(case, file, columns.as_ref(), *period)?;
-                let (first, last) = table.time_range();
-                check_cover(case, "structure.mass_motion", &case.resolve(file), first, last, period.is_some())?;
+                match period {
+                    // The table as it will be played, stretched. A table that cannot be
+                    // read is left to the run's start, which names its file and line.
+                    Some(p) => {
+                        if let Ok(table) = crate::build::mass_table(case, file, columns.as_ref(), Some(*p)) {
+                            let (first, last) = table.time_range();
+                            check_cover(case, "structure.mass_motion", &case.resolve(file), first, last, true)?;
+                        }
+                    }
+                    None => {
+                        let t = columns.as_ref().map_or(default_t, |c| c.t.as_str());
+                        tables.push(("structure.mass_motion", file, t, *beyond_end));
+                    }
+                }
             }
         }
         StructureConfig::Prescribed { motion: PrescribedConfig::Table { file, time_column, beyond_end, .. } } => {

@@ -1300,6 +1300,16 @@ fn execute_in(case: &Case, out: Option<&Path>, opts: &RunOptions, restart: Optio
         None => None,
     };
     let resuming = restart.is_some();
+    // The stopped segment's own summary (written after its checkpoint) may hold a higher
+    // peak than the checkpoint recorded: the resumed run's peak covers it too.
+    let stopped_peak = match (&restart, out) {
+        (Some(r), Some(o)) => std::fs::read_to_string(o.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .filter(|v| v["run_id"].as_str() == Some(r.run_id.as_str()))
+            .and_then(|v| v["peak_memory_mb"].as_f64()),
+        _ => None,
+    };
     prepare(case, out, opts, resuming)?;
     let wall = Instant::now();
     let run_id = restart.as_ref().map(|r| r.run_id.clone()).unwrap_or_else(|| new_run_id(case));
@@ -1353,7 +1363,10 @@ fn execute_in(case: &Case, out: Option<&Path>, opts: &RunOptions, restart: Optio
 
     let mut tally = Tally::new();
     match &resume_rec {
-        Some(r) => tally.restore(r, reference),
+        Some(r) => {
+            tally.restore(r, reference);
+            tally.peak_before = max_of(tally.peak_before, stopped_peak);
+        }
         None => {
             let v0 = probes.read(sim.system_mut())?;
             tally.take(case.start_time, v0.get(Column::Phi).to_degrees(), reference);
