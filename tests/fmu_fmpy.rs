@@ -46,6 +46,36 @@ fn empty_tank_through_fmpy(fmu: &std::path::Path, name: &str) {
     assert!(peak > 30.0, "peak roll {peak} deg");
 }
 
+/// The table law played at another mean period (`table_period`, the case file's
+/// `structure.mass_motion.period`, as the liquid cases drive): fmpy's run of the FMU with
+/// it matches `slosh run` of the empty tank with the same period, and differs from the
+/// run as recorded (the parameter is not ignored).
+#[test]
+fn fmpy_plays_the_table_at_the_liquid_runs_period() {
+    let dir = scratch("fmpy-period");
+    let native = dir.join("native");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_slosh"))
+        .args(["run", "cases/spheric9_empty.json", "--quiet", "--set", "structure.mass_motion.period=1.9449", "--set", "end_time=31", "--out"])
+        .arg(&native)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let n = columns(&native.join("timeseries.csv"), &["t_s", "phi_rad", "xi_m"]);
+    for (fmu, tag) in [(exported_fmu(), "2"), (exported_fmu3(), "3")] {
+        let out = dir.join(format!("fmpy{tag}.csv"));
+        fmpy(&["simulate", fmu.to_str().unwrap(), out.to_str().unwrap(), "31", "0.001", "--start", "table_period=1.9449"]);
+        let f = columns(&out, &["time", "phi", "xi"]);
+        let (d_phi, d_xi) = (max_diff(&n[0], &n[1], &f[0], &f[1]), max_diff(&n[0], &n[2], &f[0], &f[2]));
+        println!("fmpy (FMI {tag}) at table_period 1.9449 s vs native: max |dphi| = {d_phi:e} rad, |dxi| = {d_xi:e} m");
+        assert!(d_phi <= 1e-9 && d_xi <= 1e-9, "FMI {tag}: {d_phi} {d_xi}");
+    }
+    let recorded = run_case(&root().join("cases/spheric9_empty.json"), &dir.join("recorded"));
+    let r = columns(&recorded.join("timeseries.csv"), &["t_s", "phi_rad"]);
+    let k = n[0].len();
+    assert!(max_diff(&n[0], &n[1], &r[0][..k], &r[1][..k]) > 1e-2, "the period changed nothing");
+}
+
 /// A moment history `Q(t_k)` sampled at every communication point, written exactly.
 fn write_q_table(path: &std::path::Path, end: f64, dt: f64) {
     let n = (end / dt).round() as usize;

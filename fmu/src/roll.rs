@@ -46,6 +46,9 @@ pub const VR_PHASE_DEG: u32 = 105;
 pub const VR_RAMP: u32 = 106;
 /// Real value reference of `xi_still`, the position of a still mass.
 pub const VR_XI_STILL: u32 = 107;
+/// Real value reference of `table_period`, the mean period to play the table at (0: as
+/// tabulated).
+pub const VR_TABLE_PERIOD: u32 = 108;
 /// Integer (enumeration) value reference of `mass_motion`.
 pub const VR_MASS_MOTION: u32 = 0;
 /// String value reference of `mass_motion_file`.
@@ -166,6 +169,14 @@ pub fn variables() -> Vec<FmuVariable> {
         real("phase_deg", VR_PHASE_DEG, "parameter", "deg", Some(0.0), "sinusoid law: phase"),
         real("ramp", VR_RAMP, "parameter", "s", Some(0.0), "sinusoid law: ramp time (0: none)"),
         real("xi_still", VR_XI_STILL, "parameter", "m", Some(0.0), "still law: position of the mass"),
+        real(
+            "table_period",
+            VR_TABLE_PERIOD,
+            "parameter",
+            "s",
+            Some(0.0),
+            "table law: the mean period to play the table at, its shape kept (0: as tabulated; the case file's structure.mass_motion.period)",
+        ),
         FmuVariable {
             name: "mass_motion",
             value_ref: VR_MASS_MOTION,

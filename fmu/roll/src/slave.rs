@@ -42,6 +42,9 @@ pub struct Settings {
     pub ramp: f64,
     /// Position of a still mass \[m\].
     pub xi_still: f64,
+    /// The table law's mean period \[s\] (0: as tabulated).
+    #[serde(default)]
+    pub table_period: f64,
     /// The `mass_motion` enumeration value.
     pub law: i32,
     /// The table law's file.
@@ -61,6 +64,7 @@ impl Default for Settings {
             phase_deg: 0.0,
             ramp: 0.0,
             xi_still: 0.0,
+            table_period: 0.0,
             law: 0,
             file: String::new(),
         };
@@ -96,6 +100,7 @@ impl Settings {
             roll::VR_PHASE_DEG => &mut self.phase_deg,
             roll::VR_RAMP => &mut self.ramp,
             roll::VR_XI_STILL => &mut self.xi_still,
+            roll::VR_TABLE_PERIOD => &mut self.table_period,
             _ => return None,
         })
     }
@@ -149,7 +154,12 @@ impl SlaveModel for RollModel {
     fn build(&mut self, name: &str, s: &Settings, start_time: f64) -> R<Self::C> {
         let bad = |e: slosh_structure::StructureError| SlaveError::error(e.to_string());
         let motion: Arc<dyn MassMotion> = match Law::from_value(s.law) {
-            Some(Law::Table) => self.table(&s.file)?,
+            Some(Law::Table) if s.table_period == 0.0 => self.table(&s.file)?,
+            Some(Law::Table) => {
+                // Played at another mean period, as the case file's `period` does.
+                let t = self.table(&s.file)?;
+                Arc::new((*t).clone().played_at_period(s.table_period).map_err(|e| SlaveError::error(format!("table_period: {e}")))?)
+            }
             Some(Law::Sinusoid) => Arc::new(Sinusoid::new(s.amplitude, s.period, s.phase_deg.to_radians(), s.ramp).map_err(bad)?),
             Some(Law::Still) => Arc::new(Still { xi: s.xi_still }),
             None => return Err(SlaveError::error(format!("mass_motion = {} is not a law (1 table, 2 sinusoid, 3 still)", s.law))),
