@@ -91,7 +91,15 @@ fn three_d_cases_check_and_bad_ones_are_refused() {
     let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
     assert!(text.contains("3120 fluid + 40976 wall"), "{text}");
     let wall = text.lines().find(|l| l.trim_start().starts_with("wall time:")).unwrap_or_else(|| panic!("{text}"));
-    assert!(wall.contains(" h"), "a 31.5 s 3D run takes hours: {wall}");
+    // A whole coupled 3D run at 8 across is a long job: over half an hour on any machine
+    // here (the calibrated estimate on the project's two-core machine: 102 min on
+    // 2026-12-24), whether the costs are this machine's calibration or the constants.
+    let minutes = if wall.contains(" h") {
+        60.0
+    } else {
+        wall.split_whitespace().find_map(|w| w.parse::<f64>().ok()).filter(|_| wall.contains("min")).unwrap_or(0.0)
+    };
+    assert!(minutes >= 30.0, "a 31 s 3D run takes more than half an hour: {wall}");
     let e = bad(&["fluid.dimension=3"]);
     assert!(e.contains("depth_friction") && e.contains("3D"), "{e}");
     let e = bad(&["fluid.wall_reach=0.3"]);

@@ -390,7 +390,7 @@ mod tests {
             let m = fast.at(x);
             assert!((m.xi + (wq * x).sin()).abs() < 1e-9, "xi at {x}");
             assert!((m.xi_dot + wq * (wq * x).cos()).abs() < 1e-8, "xi' at {x}");
-            assert!((m.xi_ddot - wq * wq * (wq * x).sin()).abs() < 1e-5, "xi'' at {x}");
+            assert!((m.xi_ddot - wq * wq * (wq * x).sin()).abs() < 1e-4, "xi'' at {x} (linear between rows: h^2 w^4 / 8 = 5e-5)");
         }
         // Played at its own period it is the same table.
         let same = tab.clone().played_at_period(tp).unwrap();
