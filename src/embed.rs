@@ -27,13 +27,10 @@ pub fn case_from_document(mut doc: serde_json::Value, dir: &Path, overrides: &[S
     for o in overrides {
         apply_override(&mut doc, o).with_context(|| format!("override `{o}`"))?;
     }
-    let mut case: Case = serde_json::from_value(doc).map_err(|e| {
-        if overrides.is_empty() {
-            anyhow::anyhow!("the case: {e}")
-        } else {
-            anyhow::anyhow!("the case (with overrides {overrides:?}): {e}")
-        }
-    })?;
+    // Read as a case file is (tagged choices, field paths in words); positions refer to
+    // the document as printed here.
+    let text = serde_json::to_string_pretty(&doc)?;
+    let mut case: Case = crate::case_read::read(Path::new("the case"), &text, doc, overrides)?;
     case.dir = dir.to_path_buf();
     case.source = None;
     case.validate().context("invalid case")?;
