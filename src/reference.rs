@@ -67,26 +67,14 @@ pub const UPCROSSING_HYSTERESIS_DEG: f64 = 0.05;
 /// the samples on either side; after one, the next counts only once the roll has been
 /// below `-UPCROSSING_HYSTERESIS_DEG`.
 pub fn upcrossings(t: &[f64], phi_deg: &[f64]) -> Vec<f64> {
-    let mut out = Vec::new();
-    let mut armed = false;
-    for i in 1..t.len().min(phi_deg.len()) {
-        let (y0, y1) = (phi_deg[i - 1], phi_deg[i]);
-        if y0 < -UPCROSSING_HYSTERESIS_DEG {
-            armed = true;
-        }
-        if armed && y0 < 0.0 && y1 >= 0.0 {
-            out.push(t[i - 1] - y0 * (t[i] - t[i - 1]) / (y1 - y0));
-            armed = false;
-        }
-    }
-    out
+    slosh_structure::upcrossings_with_hysteresis(t, phi_deg, UPCROSSING_HYSTERESIS_DEG)
 }
 
 /// The mean period of the up-crossings that fall in `[t0, t1]`: `(last - first) / (n - 1)`,
 /// `None` with fewer than two.
 pub fn mean_period(crossings: &[f64], t0: f64, t1: f64) -> Option<f64> {
     let c: Vec<f64> = crossings.iter().copied().filter(|c| *c >= t0 && *c <= t1).collect();
-    (c.len() >= 2).then(|| (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64)
+    slosh_structure::mean_interval(&c)
 }
 
 /// The phase-lag windows [s] that summaries and the validation report.

@@ -347,6 +347,42 @@ pub struct Settings {
     pub verbose: bool,
 }
 
+/// The role of resolution level `k` of a series whose nominal is level `nominal`.
+fn level_role(k: usize, nominal: usize, h: f64) -> String {
+    if k == nominal {
+        "nominal".to_string()
+    } else {
+        format!("res{}", (1.0 / h).round() as u32)
+    }
+}
+
+/// The numerical uncertainty of the nominal from the levels that have a value (finest
+/// first, each with its index in the series): the three finest (or two) set the
+/// convergence, the order and the extrapolated value; the uncertainty is that of the
+/// nominal's value, among them or coarser than them (docs/validation.md).
+fn numerical_of(lv: &[(usize, Level)], nominal: usize, p_formal: f64) -> Option<vv::NumericalUncertainty> {
+    let fine: Vec<Level> = lv.iter().take(3).map(|p| p.1).collect();
+    match lv.iter().position(|(k, _)| *k == nominal) {
+        Some(np) if np < fine.len() && fine.len() >= 2 => vv::numerical_uncertainty(&fine, np, p_formal).ok(),
+        Some(np) if fine.len() >= 2 => vv::numerical_uncertainty_of_coarser(&fine, lv[np].1, p_formal).ok(),
+        _ => None,
+    }
+}
+
+/// The override that plays the record at period `p` (rounded as the shipped cases carry it).
+fn period_override(p: f64) -> String {
+    format!("structure.mass_motion.period={}", crate::drive::rounded(p))
+}
+
+/// The override that sets a liquid sample's drive: its estimated period with the
+/// `estimated` drive, the motion as recorded otherwise.
+fn drive_override(drive: &str, estimate: Option<&crate::drive::DriveEstimate>) -> String {
+    match (drive, estimate) {
+        ("estimated", Some(d)) => period_override(d.period_s),
+        _ => "structure.mass_motion.period=null".to_string(),
+    }
+}
+
 /// Parses a comma list against the known names; the error names the option.
 pub fn names(option: &str, list: &[String], known: &[&str]) -> Result<Vec<String>> {
     let mut out = Vec::new();
@@ -470,13 +506,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     }
     let drives: Vec<crate::drive::DriveEstimate> = s.liquids.iter().map(|l| crate::drive::estimate(&s.cases, l)).collect::<Result<_>>()?;
     let drive_of = |liquid: &str| drives.iter().find(|d| d.liquid == liquid);
-    // The override that sets a liquid sample's drive (the period rounded as the shipped
-    // cases carry it), and the pair that moves it by its uncertainty.
-    let period_override = |p: f64| format!("structure.mass_motion.period={}", crate::drive::rounded(p));
-    let drive_override = |liquid: &str| match (s.drive.as_str(), drive_of(liquid)) {
-        ("estimated", Some(d)) => period_override(d.period_s),
-        _ => "structure.mass_motion.period=null".to_string(),
-    };
+    let drive_override = |liquid: &str| drive_override(&s.drive, drive_of(liquid));
     let stored_all = StoredSample::load_all(&s.cases, &s.drive)?;
     let data = BenchmarkData::load(&s.cases)?;
     let rho_water = data.liquid("water")?.density;
@@ -576,8 +606,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             // Resolutions (the nominal among them).
             let (levels, nominal, _) = resolutions(model);
             for (k, (h, extra)) in levels.iter().enumerate() {
-                let across = (1.0 / h).round() as u32;
-                let role = if k == nominal { "nominal".to_string() } else { format!("res{across}") };
+                let role = level_role(k, nominal, *h);
                 // SPH beyond the stored levels is listed (for a cluster) but not run here
                 // unless --sph run: 36 and 48 across are hours each on two cores.
                 samples.push(mk(&role, extra.clone(), Some(*h), "empty_nominal", runs));
@@ -818,12 +847,11 @@ pub fn run_samples(plan: &Plan, out: &Path, jobs: usize, verbose: bool) -> Resul
 /// The figures of a completed run's folder (its `summary.json` and `timeseries.csv`)
 /// against the measured roll of its liquid: maxima, RMS (water), phase lags.
 pub fn figures_of_run(dir: &Path, liquid: &str, measured: &BTreeMap<String, crate::reference::RollHistory>) -> Option<(StoredFigures, Option<f64>)> {
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).ok()?).ok()?;
-    if s["status"] != "completed" {
-        return None;
-    }
     let smp = Sample { id: String::new(), liquid: liquid.into(), model: String::new(), role: String::new(), spacing: None, case: PathBuf::new(), overrides: vec![], run: true, stored: None, empty: None, checkpoint_every: None };
     let o = outcome_in(&smp, dir, measured);
+    if o.status != "completed" {
+        return None;
+    }
     let f = StoredFigures { max_0_20: o.max_deg[0], max_0_30: o.max_deg[1], rms_0_20: o.rms_deg[0], rms_0_30: o.rms_deg[1], lag_0_10: o.lag_s[0], lag_10_20: o.lag_s[1], lag_20_30: o.lag_s[2] };
     Some((f, o.wall_s))
 }
@@ -1041,24 +1069,10 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 let lv: Vec<(usize, Level)> = levels
                     .iter()
                     .enumerate()
-                    .filter_map(|(k, (h, _))| {
-                        let role = if k == nominal { "nominal".to_string() } else { format!("res{}", (1.0 / h).round() as u32) };
-                        get(&id(&role), q).map(|v| (k, Level { h: *h, value: v }))
-                    })
+                    .filter_map(|(k, (h, _))| get(&id(&level_role(k, nominal, *h)), q).map(|v| (k, Level { h: *h, value: v })))
                     .collect();
-                // The three finest levels that exist (or two) set the convergence, the
-                // order and the extrapolated value; the uncertainty is that of the
-                // nominal's value, among them or coarser than them (docs/validation.md).
-                let fine: Vec<Level> = lv.iter().take(3).map(|p| p.1).collect();
-                let numerical = match lv.iter().position(|(k, _)| *k == nominal) {
-                    Some(np) if np < fine.len() && fine.len() >= 2 => vv::numerical_uncertainty(&fine, np, p_formal).ok(),
-                    Some(np) if fine.len() >= 2 => vv::numerical_uncertainty_of_coarser(&fine, lv[np].1, p_formal).ok(),
-                    _ => None,
-                };
+                let numerical = numerical_of(&lv, nominal, p_formal);
                 let mut note = String::new();
-                // One resolution only (the SPH without the wall friction): its u_num is
-                // taken from the same liquid's SPH with it, which differs only by the
-                // friction term, and the row says so.
                 // At the estimated drive with fewer than two levels run: the same model's
                 // levels at the recorded drive (stored), whose spacing differs by nothing and
                 // whose drive by 0.6-1.2 % of the period; the row says so.
@@ -1067,8 +1081,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                         .iter()
                         .enumerate()
                         .filter_map(|(k, (h, _))| {
-                            let role = if k == nominal { "nominal".to_string() } else { format!("res{}", (1.0 / h).round() as u32) };
-                            let f = recorded.get(id(&role).as_str())?;
+                            let f = recorded.get(id(&level_role(k, nominal, *h)).as_str())?;
                             let v = match q {
                                 0 => f.max_0_20,
                                 1 => f.max_0_30,
@@ -1084,18 +1097,16 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                             Some((k, Level { h: *h, value: v }))
                         })
                         .collect();
-                    let fine: Vec<Level> = lv.iter().take(3).map(|p| p.1).collect();
-                    match lv.iter().position(|(k, _)| *k == nominal) {
-                        Some(np) if np < fine.len() && fine.len() >= 2 => vv::numerical_uncertainty(&fine, np, p_formal).ok(),
-                        Some(np) if fine.len() >= 2 => vv::numerical_uncertainty_of_coarser(&fine, lv[np].1, p_formal).ok(),
-                        _ => None,
-                    }
+                    numerical_of(&lv, nominal, p_formal)
                 } else {
                     None
                 };
                 if from_recorded.is_some() {
                     note += "u_num from the same model's levels at the recorded drive (stored); ";
                 }
+                // One resolution only (the SPH without the wall friction): its u_num is
+                // taken from the same liquid's SPH with it, which differs only by the
+                // friction term, and the row says so.
                 let borrowed = if numerical.is_none() && from_recorded.is_none() && model == "sph_nofriction" {
                     rows.iter().find(|r: &&Row| &r.liquid == liquid && r.model == "sph" && r.quantity == QUANTITIES[q]).and_then(|r| r.numerical.clone())
                 } else {
@@ -1252,10 +1263,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     let mut energy_rows = Vec::new();
     if plan.liquids.iter().any(|l| l == "water") {
         // Read back through the roll model with the water run's drive of this study.
-        let drive = match (plan.drive.as_str(), plan.drives.iter().find(|d| d.liquid == "water")) {
-            ("estimated", Some(d)) => format!("structure.mass_motion.period={}", crate::drive::rounded(d.period_s)),
-            _ => "structure.mass_motion.period=null".to_string(),
-        };
+        let drive = drive_override(&plan.drive, plan.drives.iter().find(|d| d.liquid == "water"));
         if let Ok(e) = energy(&cases_dir.join("spheric9_water_sw.json"), &[drive], None, "measured water roll, read back") {
             energy_rows.push(e);
         }

@@ -34,7 +34,7 @@ pub use budget::{local_quadratic_fit, EquivalentLinear, RollPowers};
 pub use component::StructureComponent;
 pub use error::StructureError;
 pub use linear_roll::{LinearRoll, LinearRollParams};
-pub use mass_motion::{mean_upcrossing_period, read_csv_columns, upcrossings, MassMotion, MassState, Sinusoid, Still, Tabulated, TableColumns};
+pub use mass_motion::{mean_interval, mean_upcrossing_period, read_csv_columns, upcrossings, upcrossings_with_hysteresis, MassMotion, MassState, Sinusoid, Still, Tabulated, TableColumns};
 pub use model::RollModel;
 pub use prescribed::{PrescribedMotion, PrescribedRoll};
 pub use rk4::rk4_step;

@@ -211,22 +211,37 @@ impl Tabulated {
 /// The times at which `y` crosses zero upwards (from `< 0` to `>= 0`), linearly
 /// interpolated between samples.
 pub fn upcrossings(t: &[f64], y: &[f64]) -> Vec<f64> {
-    let n = t.len().min(y.len());
+    upcrossings_with_hysteresis(t, y, 0.0)
+}
+
+/// As [`upcrossings`], but after one up-crossing the next counts only once `y` has been
+/// below `-hysteresis` (a quantised signal's noise about zero is no cycle).
+pub fn upcrossings_with_hysteresis(t: &[f64], y: &[f64], hysteresis: f64) -> Vec<f64> {
     let mut out = Vec::new();
-    for i in 1..n {
+    let mut armed = false;
+    for i in 1..t.len().min(y.len()) {
         let (y0, y1) = (y[i - 1], y[i]);
-        if y0 < 0.0 && y1 >= 0.0 {
+        if y0 < -hysteresis {
+            armed = true;
+        }
+        if armed && y0 < 0.0 && y1 >= 0.0 {
             out.push(t[i - 1] - y0 * (t[i] - t[i - 1]) / (y1 - y0));
+            armed = false;
         }
     }
     out
 }
 
-/// The mean period of `y(t)`: `(last - first) / (n - 1)` over its `n` up-crossings
-/// through zero ([`upcrossings`]); `None` with fewer than two.
-pub fn mean_upcrossing_period(t: &[f64], y: &[f64]) -> Option<f64> {
-    let c = upcrossings(t, y);
+/// The mean interval of a list of crossing times, `(last - first) / (n - 1)`; `None` with
+/// fewer than two.
+pub fn mean_interval(c: &[f64]) -> Option<f64> {
     (c.len() >= 2).then(|| (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64)
+}
+
+/// The mean period of `y(t)`: the mean interval of its up-crossings through zero
+/// ([`upcrossings`]); `None` with fewer than two.
+pub fn mean_upcrossing_period(t: &[f64], y: &[f64]) -> Option<f64> {
+    mean_interval(&upcrossings(t, y))
 }
 
 /// Reads named columns of a comma-separated file with a header row as finite numbers.
