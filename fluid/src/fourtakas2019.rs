@@ -8,10 +8,8 @@
 //! the cost of nothing: no extra pass over the particles, unlike Antuono's renormalised
 //! gradient.
 
-use nalgebra::SVector;
-
 use crate::density_diffusion::DensityDiffusion;
-use crate::lanes::{dot, splat_vec, F4};
+use crate::lanes::{dot, Real};
 
 /// `d rho_i/dt += 2 delta h c0 sum_j V_j (rho_ij - rho_ij^H) (r_ij . grad W)/r^2`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,14 +28,9 @@ impl Fourtakas2019 {
 
 impl<const D: usize> DensityDiffusion<D> for Fourtakas2019 {
     #[inline(always)]
-    fn term(&self, rho_i: f64, rho_j: f64, vol_j: f64, r_ij: &SVector<f64, D>, f: f64, body_i: &SVector<f64, D>) -> f64 {
+    fn term<T: Real>(&self, rho_i: T, rho_j: T, vol_j: T, r_ij: &[T; D], f: T, body_i: &[T; D]) -> T {
         // Hydrostatic: p_i - p_j = rho0 b . r_ij, so rho_i^H - rho_j^H = rho0 b . r_ij / c0^2.
-        let hydro = self.rho0_over_c2 * body_i.dot(r_ij);
-        self.coef * vol_j * (rho_i - rho_j - hydro) * f
-    }
-    #[inline(always)]
-    fn term_lanes(&self, rho_i: f64, rho_j: F4, vol_j: F4, r_ij: &[F4; D], f: F4, body_i: &SVector<f64, D>) -> F4 {
-        let hydro = F4::splat(self.rho0_over_c2) * dot(&splat_vec(body_i), r_ij);
-        F4::splat(self.coef) * vol_j * (F4::splat(rho_i) - rho_j - hydro) * f
+        let hydro = T::splat(self.rho0_over_c2) * dot(body_i, r_ij);
+        T::splat(self.coef) * vol_j * (rho_i - rho_j - hydro) * f
     }
 }

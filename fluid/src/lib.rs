@@ -32,6 +32,12 @@
 //! structure of arrays, sorted by cell; neighbour lists are compressed rows with a
 //! skin; forces are rayon gathers with reductions in index order, so one and two
 //! threads give the same bits.
+//!
+//! The pair physics is written once: the physics traits' pair functions and the
+//! fluid-fluid, fluid-wall and wall-sum terms (`pair.rs`) are generic over the lane type
+//! ([`lanes::Real`]: one neighbour at a time as `f64`, four at once as [`lanes::F4`]),
+//! and the one gather of each kind runs on either with the same bits. A new viscosity
+//! model is one generic function.
 #![deny(missing_docs)]
 
 mod adami2012;
@@ -49,6 +55,7 @@ pub mod lanes;
 pub mod liquid;
 mod morris1997;
 pub mod neighbours;
+mod pair;
 mod particles;
 pub mod plates;
 mod roll_inputs;

@@ -22,12 +22,13 @@ use crate::eos::EquationOfState;
 use crate::error::FluidError;
 use crate::integrator::Integrator;
 use crate::kernel::Kernel;
-use crate::lanes;
+use crate::lanes::{self, arr, vector};
+use crate::pair;
 use crate::neighbours::{fill_rows, CellList, Grid, NeighbourList};
 use crate::particles::{Particles, Rates};
 use crate::tank::Tank;
 use crate::viscosity::Viscosity;
-use crate::wall::{WallBoundary, WallState, WallSums};
+use crate::wall::{WallBoundary, WallState};
 
 /// Roll kinematics of the tank, varying linearly in time over a step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -308,10 +309,8 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         let kernel = &self.kernel;
         let (wall_bc, walls_x, wf) = (&self.wall_bc, &self.walls_x, &self.wf);
         let rho0 = eos.rho0();
-        // Without a periodic axis the gathers run in blocks of neighbours (`lanes`: the same
-        // operations in the same order, so the same bits); the minimum image stays here.
-        let blocked = self.lanes != Lanes::Scalar && per.iter().all(|&q| q <= 0.0);
-        let view = lanes::View {
+        let periodic = per.iter().take(D).any(|&q| q > 0.0);
+        let view = pair::View {
             x,
             v,
             rho,
@@ -325,52 +324,40 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
             visc: &self.viscosity,
             m,
             s2,
-            avx2: self.lanes == Lanes::Native && lanes::has_avx2(),
+            period: *per,
+            periodic,
+            width: match self.lanes {
+                Lanes::Scalar => pair::Width::One,
+                Lanes::Native if lanes::has_avx2() => pair::Width::FourAvx2,
+                _ => pair::Width::Four,
+            },
         };
         let view = &view;
         self.wall_state.par_iter_mut().with_min_len(WALL_PIECE).enumerate().for_each(|(w, st)| {
             let xw = walls_x[w];
-            let s = if blocked {
-                view.wall_sums(&xw, wf.of(w))
-            } else {
-                let mut s = WallSums::<D>::default();
-                for &f in wf.of(w) {
-                    let f = f as usize;
-                    let r = image(xw - x[f], per);
-                    let r2 = r.norm_squared();
-                    if r2 >= s2 {
-                        continue;
-                    }
-                    let wk = kernel.w(r2.sqrt());
-                    s.w += wk;
-                    s.pw += p[f] * wk;
-                    s.rho_r += r * (rho[f] * wk);
-                    s.vw += v[f] * wk;
-                }
-                s
-            };
+            let s = view.wall_sums(&xw, wf.of(w));
             let bw = body(&g, &kin, &xw, &SVector::zeros());
             *st = wall_bc.state(&s, &bw, &SVector::zeros(), |pp| eos.density(pp), rho0);
         });
-        let (ff, fw, ws, wvol) = (&self.ff, &self.fw, &self.wall_state, &self.walls_vol);
+        let (ff, fw, ws) = (&self.ff, &self.fw, &self.wall_state);
         let (diff, visc) = (&self.diffusion, &self.viscosity);
         let [lam_d, lam_m] = self.set.depth_friction;
         let friction = lam_d != 0.0 || lam_m != 0.0;
-        // The terms of neighbour j on particle i, exactly as particle i's gather has always
-        // computed them: the pressure part (subtracted), the continuity plus diffusion
-        // part and the viscous part (added); `None` beyond the support.
-        let pair = |i: usize, j: usize| -> Option<(SVector<f64, D>, f64, SVector<f64, D>)> {
-            let r = image(x[i] - x[j], per);
-            let r2 = r.norm_squared();
+        // The terms of neighbour j on particle i, exactly as particle i's gather computes
+        // them (`pair`'s formulas on one lane): the pressure part (subtracted), the
+        // continuity plus diffusion part and the viscous part (added); `None` beyond the
+        // support.
+        let one_pair = |i: usize, j: usize| -> Option<([f64; D], f64, [f64; D])> {
+            let r = pair::image(lanes::sub(&arr(&x[i]), &arr(&x[j])), per);
+            let r2 = lanes::dot(&r, &r);
             if r2 >= s2 {
                 return None;
             }
             let f = kernel.grad_factor(r2.sqrt());
-            let (ri, rj) = (rho[i], rho[j]);
-            let vij = v[i] - v[j];
-            let pr = r * (m * (p[i] + p[j]) / (ri * rj) * f);
-            let d = m * f * vij.dot(&r) + diff.term(ri, rj, vol[j], &r, f, &bodies[i]);
-            Some((pr, d, visc.accel(&vij, &r, r2, f, ri, rj, vol[j])))
+            let vij = lanes::sub(&arr(&v[i]), &arr(&v[j]));
+            let pr = pair::pressure(m, p[i], p[j], rho[i], rho[j], f, &r);
+            let (d, vv) = pair::one_sided(diff, visc, m, f, &r, r2, &vij, rho[i], rho[j], vol[j], &arr(&bodies[i]));
+            Some((pr, d, vv))
         };
         let pairs_once = self.mode == PairMode::PairsOnce;
         if pairs_once {
@@ -382,11 +369,11 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
             // same numbers in the same order as the one-sided evaluation does.
             let half = &self.half;
             fill_rows(&half.offset, &mut self.pair_terms, |i, out| {
-                let (xi, vi, ri, pi, voli) = (x[i], v[i], rho[i], p[i], vol[i]);
+                let (xi, vi, ri, pi, voli, bi) = (arr(&x[i]), arr(&v[i]), rho[i], p[i], vol[i], arr(&bodies[i]));
                 for (t, &j) in out.iter_mut().zip(half.of(i)) {
                     let j = j as usize;
-                    let r = image(xi - x[j], per);
-                    let r2 = r.norm_squared();
+                    let r = pair::image(lanes::sub(&xi, &arr(&x[j])), per);
+                    let r2 = lanes::dot(&r, &r);
                     if r2 >= s2 {
                         // Adding zeros leaves every sum's bits unchanged (no sum is -0).
                         *t = PairTerms::default();
@@ -394,20 +381,19 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                     }
                     let f = kernel.grad_factor(r2.sqrt());
                     let (rj, volj) = (rho[j], vol[j]);
-                    let vij = vi - v[j];
-                    t.p = r * (m * (pi + p[j]) / (ri * rj) * f);
-                    t.d[0] = m * f * vij.dot(&r) + diff.term(ri, rj, volj, &r, f, &bodies[i]);
-                    t.v[0] = visc.accel(&vij, &r, r2, f, ri, rj, volj);
-                    let (rn, vji) = (-r, -vij);
-                    t.d[1] = m * f * vji.dot(&rn) + diff.term(rj, ri, voli, &rn, f, &bodies[j]);
-                    t.v[1] = visc.accel(&vji, &rn, r2, f, rj, ri, voli);
+                    let vij = lanes::sub(&vi, &arr(&v[j]));
+                    t.p = vector(&pair::pressure(m, pi, p[j], ri, rj, f, &r));
+                    let (d0, v0) = pair::one_sided(diff, visc, m, f, &r, r2, &vij, ri, rj, volj, &bi);
+                    let (rn, vji) = (r.map(|c| -c), vij.map(|c| -c));
+                    let (d1, v1) = pair::one_sided(diff, visc, m, f, &rn, r2, &vji, rj, ri, voli, &arr(&bodies[j]));
+                    (t.d, t.v) = ([d0, d1], [vector(&v0), vector(&v1)]);
                 }
             });
         }
         let (terms, slot) = (&self.pair_terms, &self.pair_slot);
         (rates.a.par_iter_mut(), rates.drho.par_iter_mut(), self.qpart.par_iter_mut()).into_par_iter().with_min_len(FLUID_PIECE).enumerate().for_each(
             |(i, (ai, di, qi))| {
-                let (xi, vi, ri, pi) = (x[i], v[i], rho[i], p[i]);
+                let (xi, vi) = (x[i], v[i]);
                 let bi = bodies[i];
                 let mut a = SVector::<f64, D>::zeros();
                 let mut d = 0.0;
@@ -418,10 +404,10 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                         if s == u32::MAX {
                             // The reverse entry is missing (a periodic pair at the list's
                             // edge, beyond the support): the one-sided terms.
-                            if let Some((pr, dd, vv)) = pair(i, j as usize) {
-                                a -= pr;
+                            if let Some((pr, dd, vv)) = one_pair(i, j as usize) {
+                                a -= vector(&pr);
                                 d += dd;
-                                a += vv;
+                                a += vector(&vv);
                             }
                             continue;
                         }
@@ -432,49 +418,11 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                         d += t.d[side];
                         a += t.v[side];
                     }
-                } else if blocked {
-                    view.fluid(i, ff.of(i), &mut a, &mut d);
                 } else {
-                    // The same terms as `pair`, written out: the hot loop stays inlined.
-                    for &j in ff.of(i) {
-                        let j = j as usize;
-                        let r = image(xi - x[j], per);
-                        let r2 = r.norm_squared();
-                        if r2 >= s2 {
-                            continue;
-                        }
-                        let f = kernel.grad_factor(r2.sqrt());
-                        let (rj, volj) = (rho[j], vol[j]);
-                        let vij = vi - v[j];
-                        a -= r * (m * (pi + p[j]) / (ri * rj) * f);
-                        d += m * f * vij.dot(&r) + diff.term(ri, rj, volj, &r, f, &bi);
-                        a += visc.accel(&vij, &r, r2, f, ri, rj, volj);
-                    }
+                    view.fluid(i, ff.of(i), &mut a, &mut d);
                 }
                 let mut q = 0.0;
-                if blocked {
-                    view.walls(i, fw.of(i), ws, &mut a, &mut d, &mut q);
-                } else {
-                    for &w in fw.of(i) {
-                        let w = w as usize;
-                        let xw = walls_x[w];
-                        let r = image(xi - xw, per);
-                        let r2 = r.norm_squared();
-                        if r2 >= s2 {
-                            continue;
-                        }
-                        let f = kernel.grad_factor(r2.sqrt());
-                        let st = &ws[w];
-                        let volw = wvol[w];
-                        // Pressure with m_w = rho_w V_w; the wall itself is at rest in this frame.
-                        let mut aw = r * (-volw * (pi + st.p) / ri * f);
-                        d += st.rho * volw * f * vi.dot(&r);
-                        aw += visc.accel(&(vi - st.v), &r, r2, f, ri, st.rho, volw);
-                        a += aw;
-                        // The wall feels -m a_w at x_w.
-                        q -= cross_z(&xw, &aw);
-                    }
-                }
+                view.walls(i, fw.of(i), ws, &mut a, &mut d, &mut q);
                 let mut acc = a + bi;
                 if friction {
                     // Depth-averaged front/back walls: (1 + lambda_m) a = a_2D - lambda_d v;
@@ -696,7 +644,7 @@ where
     }
 
     /// Chooses how the gathers run; the results do not change (to the bit), only the
-    /// speed. Set-ups with a periodic axis always run [`Lanes::Scalar`].
+    /// speed (a periodic axis's minimum image is taken lane by lane).
     pub fn set_lanes(&mut self, lanes: Lanes) {
         self.ctx.lanes = lanes;
     }

@@ -4,7 +4,7 @@
 //! Fourier transform, which keeps a low fill at rest free of particle clumping.
 
 use crate::kernel::Kernel;
-use crate::lanes::F4;
+use crate::lanes::Real;
 
 /// Wendland C2: `W = alpha_D (1 - q/2)^4 (2 q + 1)` for `q = r/h < 2`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,39 +36,20 @@ impl<const D: usize> Kernel<D> for WendlandC2<D> {
         2.0 * self.h
     }
     #[inline(always)]
-    fn w(&self, r: f64) -> f64 {
-        let q = r * self.inv_h;
-        if q >= 2.0 {
-            return 0.0;
-        }
-        let a = 1.0 - 0.5 * q;
+    fn w_of<T: Real>(&self, r: T) -> T {
+        let q = r * T::splat(self.inv_h);
+        let a = T::splat(1.0) - T::splat(0.5) * q;
         let a2 = a * a;
-        self.alpha * a2 * a2 * (2.0 * q + 1.0)
+        let w = T::splat(self.alpha) * a2 * a2 * (T::splat(2.0) * q + T::splat(1.0));
+        T::select(q.ge(T::splat(2.0)), T::splat(0.0), w)
     }
     #[inline(always)]
-    fn grad_factor(&self, r: f64) -> f64 {
-        let q = r * self.inv_h;
-        if q >= 2.0 {
-            return 0.0;
-        }
-        let a = 1.0 - 0.5 * q;
+    fn grad_factor_of<T: Real>(&self, r: T) -> T {
+        let q = r * T::splat(self.inv_h);
+        let a = T::splat(1.0) - T::splat(0.5) * q;
+        let ih = T::splat(self.inv_h);
         // dW/dr = -5 alpha q a^3 / h, divided by r = q h.
-        -5.0 * self.alpha * a * a * a * self.inv_h * self.inv_h
-    }
-    #[inline(always)]
-    fn w_lanes(&self, r: F4) -> F4 {
-        let q = r * F4::splat(self.inv_h);
-        let a = F4::splat(1.0) - F4::splat(0.5) * q;
-        let a2 = a * a;
-        let w = F4::splat(self.alpha) * a2 * a2 * (F4::splat(2.0) * q + F4::splat(1.0));
-        F4::select(q.ge(F4::splat(2.0)), F4::splat(0.0), w)
-    }
-    #[inline(always)]
-    fn grad_factor_lanes(&self, r: F4) -> F4 {
-        let q = r * F4::splat(self.inv_h);
-        let a = F4::splat(1.0) - F4::splat(0.5) * q;
-        let (ih, c) = (F4::splat(self.inv_h), F4::splat(-5.0 * self.alpha));
-        F4::select(q.ge(F4::splat(2.0)), F4::splat(0.0), c * a * a * a * ih * ih)
+        T::select(q.ge(T::splat(2.0)), T::splat(0.0), T::splat(-5.0 * self.alpha) * a * a * a * ih * ih)
     }
 }
 

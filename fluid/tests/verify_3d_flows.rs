@@ -7,7 +7,7 @@
 
 use nalgebra::Complex;
 use slosh_fluid::depth_friction::friction_coefficient;
-use slosh_fluid::{Kinematics, PairMode, PlateFlow, SphConfig, TankSphD};
+use slosh_fluid::{Kinematics, Lanes, PairMode, PlateFlow, SphConfig, TankSphD};
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -265,21 +265,24 @@ fn oscillatory_plate_flow_oil_coarse_matches_the_exact_profile() {
 /// One and two rayon threads give bit-identical states on the new set-ups: the plate
 /// flow driven hard (the particles cross the periodic x side several times) and the
 /// tank periodic along z, tilted and rolling; each pair evaluated once ([`PairMode::PairsOnce`],
-/// 2 threads, its reverse entries across the periodic seams included) gives the same bits.
+/// 2 threads, its reverse entries across the periodic seams included) gives the same bits,
+/// as do the gathers one neighbour at a time and in blocks of four lanes (portable and
+/// native), the minimum image taken lane by lane.
 #[test]
 fn one_and_two_threads_are_bit_identical_periodic_3d() {
     let plates = PlateFlow { force: 2.0, c0: 10.0, ..Default::default() };
-    let run = |threads: usize, mode: PairMode| {
+    let run = |threads: usize, mode: PairMode, lanes: Lanes| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut s = plates.build().unwrap();
             s.set_pair_mode(mode).unwrap();
+            s.set_lanes(lanes);
             s.advance_to(0.1).unwrap();
             s
         })
     };
-    let (a, b) = (run(1, PairMode::Gather), run(2, PairMode::Gather));
-    let pairs = [run(2, PairMode::PairsOnce)];
+    let (a, b) = (run(1, PairMode::Gather, Lanes::Scalar), run(2, PairMode::Gather, Lanes::Native));
+    let pairs = [run(2, PairMode::PairsOnce, Lanes::Native), run(2, PairMode::Gather, Lanes::Portable)];
     assert!(a.counters().rebuilds > 5, "{:?}", a.counters());
     assert!(a.max_speed() > 0.3, "{}", a.max_speed());
     assert_eq!(a.save().to_bytes(), b.save().to_bytes());
@@ -288,17 +291,18 @@ fn one_and_two_threads_are_bit_identical_periodic_3d() {
         assert_eq!(a.moment().to_bits(), c.moment().to_bits());
     }
     let cfg = SphConfig { phi_fill: 0.1, ..tank(true, 8.96e-7, 998.0) };
-    let run = |threads: usize, mode: PairMode| {
+    let run = |threads: usize, mode: PairMode, lanes: Lanes| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut s = cfg.build_3d(Kinematics { t0: 0.0, value: [0.1, 0.2, -0.5], slope: [0.2, -0.5, 0.0] }, Some(0.3)).unwrap();
             s.set_pair_mode(mode).unwrap();
+            s.set_lanes(lanes);
             s.advance_to(0.03).unwrap();
             s
         })
     };
-    let (a, b) = (run(1, PairMode::Gather), run(2, PairMode::Gather));
-    let pairs = [run(2, PairMode::PairsOnce)];
+    let (a, b) = (run(1, PairMode::Gather, Lanes::Scalar), run(2, PairMode::Gather, Lanes::Native));
+    let pairs = [run(2, PairMode::PairsOnce, Lanes::Native), run(2, PairMode::Gather, Lanes::Portable)];
     assert!(a.counters().steps > 100, "{:?}", a.counters());
     assert_eq!(a.save().to_bytes(), b.save().to_bytes());
     for c in &pairs {

@@ -1,0 +1,291 @@
+//! The pair physics of a force evaluation, written once: the fluid-fluid, fluid-wall and
+//! wall-sum terms, and the gathers that add them up, generic over the lane type
+//! ([`Real`]: `f64` one neighbour at a time, [`F4`] four at once).
+//!
+//! A gather takes a particle's neighbour list in blocks of `T::WIDTH`, loads the block's
+//! neighbours into lanes (the lanes past the block's end repeat its last neighbour and
+//! are never added), computes the pair terms for the whole block (a branch is a mask and
+//! a select), and adds them to the particle's sums one neighbour at a time, in list
+//! order, skipping those beyond the support (`r2 >= s2`; so a NaN beyond the support is
+//! never added either). IEEE arithmetic gives the same result in a vector lane as in a
+//! scalar register and no multiply-add is fused, so each sum is the same bits on either
+//! lane type (checked by the tests: one lane, portable four, AVX2 four; gather and
+//! pairs-once). On x86-64 the four-lane gathers are also compiled for AVX2, chosen at run
+//! time. On a periodic axis the separation is the minimum image, lane by lane.
+
+use nalgebra::SVector;
+
+use crate::density_diffusion::DensityDiffusion;
+use crate::kernel::Kernel;
+use crate::lanes::{dot, scale, splat_vec, sub, Real, F4};
+use crate::viscosity::Viscosity;
+use crate::wall::{WallState, WallSums};
+
+/// The minimum-image separation along the periodic coordinates (`period[k] > 0`).
+#[inline(always)]
+pub(crate) fn image<T: Real, const D: usize>(mut r: [T; D], period: &[f64; 3]) -> [T; D] {
+    for k in 0..D {
+        let p = period[k];
+        if p > 0.0 {
+            r[k] = r[k] - T::splat(p) * (r[k] / T::splat(p)).round();
+        }
+    }
+    r
+}
+
+/// The pressure part of a fluid-fluid pair on particle i (subtracted from its
+/// acceleration; j's is its negative): `m (p_i + p_j) / (rho_i rho_j) F r_ij`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pressure<T: Real, const D: usize>(m: T, p_i: T, p_j: T, rho_i: T, rho_j: T, f: T, r: &[T; D]) -> [T; D] {
+    scale(r, m * (p_i + p_j) / (rho_i * rho_j) * f)
+}
+
+/// The one-sided parts of a fluid-fluid pair on particle i: the continuity plus density
+/// diffusion term of `d rho_i/dt` and the viscous acceleration (both added).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn one_sided<T: Real, const D: usize, Dd: DensityDiffusion<D>, V: Viscosity<D>>(
+    diff: &Dd, visc: &V, m: T, f: T, r: &[T; D], r2: T, v_ij: &[T; D], rho_i: T, rho_j: T, vol_j: T, body_i: &[T; D],
+) -> (T, [T; D]) {
+    let d = m * f * dot(v_ij, r) + diff.term(rho_i, rho_j, vol_j, r, f, body_i);
+    (d, visc.accel(v_ij, r, r2, f, rho_i, rho_j, vol_j))
+}
+
+/// A fluid particle's terms from a wall particle w (whose state is `p_w`, `rho_w`,
+/// `v_w`, volume `vol_w`): the continuity term (added) and the acceleration `a_w` (added;
+/// the wall feels `-m a_w` at x_w). Pressure with `m_w = rho_w V_w`; the wall itself is
+/// at rest in the tank frame.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn from_wall<T: Real, const D: usize, V: Viscosity<D>>(
+    visc: &V, f: T, r: &[T; D], r2: T, v_i: &[T; D], rho_i: T, p_i: T, p_w: T, rho_w: T, v_w: &[T; D], vol_w: T,
+) -> (T, [T; D]) {
+    let sp = -vol_w * (p_i + p_w) / rho_i * f;
+    let d = rho_w * vol_w * f * dot(v_i, r);
+    let visc_w = visc.accel(&sub(v_i, v_w), r, r2, f, rho_i, rho_w, vol_w);
+    (d, std::array::from_fn(|k| r[k] * sp + visc_w[k]))
+}
+
+/// The neighbours of a block, lane by lane (the lanes past its end repeat the last one).
+#[inline(always)]
+fn lanes_of(block: &[u32]) -> [usize; 4] {
+    let n = block.len();
+    std::array::from_fn(|l| block[l.min(n - 1)] as usize)
+}
+
+/// What a particle's gather reads: the evaluation's per-particle arrays and the parts.
+pub(crate) struct View<'a, const D: usize, K, Dd, V> {
+    pub x: &'a [SVector<f64, D>],
+    pub v: &'a [SVector<f64, D>],
+    pub rho: &'a [f64],
+    pub p: &'a [f64],
+    pub vol: &'a [f64],
+    pub bodies: &'a [SVector<f64, D>],
+    pub walls_x: &'a [SVector<f64, D>],
+    pub walls_vol: &'a [f64],
+    pub kernel: &'a K,
+    pub diff: &'a Dd,
+    pub visc: &'a V,
+    pub m: f64,
+    pub s2: f64,
+    /// Period of each coordinate (0 = not periodic).
+    pub period: [f64; 3],
+    /// Whether any coordinate is periodic.
+    pub periodic: bool,
+    /// How the gathers run: 1 lane, or 4 (portable, or AVX2 where the CPU has it).
+    pub width: Width,
+}
+
+/// How a gather runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Width {
+    /// One neighbour at a time.
+    One,
+    /// Four at a time, baseline CPU.
+    Four,
+    /// Four at a time, compiled for AVX2 (only when the CPU has it).
+    FourAvx2,
+}
+
+/// Expands to the dispatch of a gather `$body::<T, P>` by [`Width`] and periodicity (a
+/// set-up without a periodic axis compiles no minimum image), with its AVX2 copy.
+macro_rules! dispatch {
+    ($self:ident, $body:ident, $avx2:ident, ($($arg:ident),*)) => {{
+        match ($self.width, $self.periodic) {
+            (Width::One, false) => $self.$body::<f64, false>($($arg),*),
+            (Width::One, true) => $self.$body::<f64, true>($($arg),*),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `FourAvx2` is chosen only when the CPU has been found to have AVX2.
+            (Width::FourAvx2, false) => unsafe { $self.$avx2::<false>($($arg),*) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            (Width::FourAvx2, true) => unsafe { $self.$avx2::<true>($($arg),*) },
+            (_, false) => $self.$body::<F4, false>($($arg),*),
+            (_, true) => $self.$body::<F4, true>($($arg),*),
+        }
+    }};
+}
+
+impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> View<'_, D, K, Dd, V> {
+    /// The separation `x_i - x_j` of a block's lanes (the minimum image if periodic).
+    #[inline(always)]
+    fn separation<T: Real, const P: bool>(&self, xi: &SVector<f64, D>, xj: &[T; D]) -> [T; D] {
+        let r = sub(&splat_vec(xi), xj);
+        if P {
+            image(r, &self.period)
+        } else {
+            r
+        }
+    }
+
+    /// A block's lanes of a per-particle vector.
+    #[inline(always)]
+    fn load_vec<T: Real>(a: &[SVector<f64, D>], idx: &[usize; 4]) -> [T; D] {
+        let rows: [&SVector<f64, D>; 4] = std::array::from_fn(|l| &a[idx[l]]);
+        std::array::from_fn(|k| T::from_lanes(|l| rows[l][k]))
+    }
+
+    /// A block's lanes of a per-particle number.
+    #[inline(always)]
+    fn load<T: Real>(a: &[f64], idx: &[usize; 4]) -> T {
+        T::from_lanes(|l| a[idx[l]])
+    }
+
+    /// Fluid particle i's fluid-fluid sums over `js`: `a -= pressure part; d += continuity
+    /// and diffusion; a += viscous part`, per neighbour in list order.
+    #[inline]
+    pub fn fluid(&self, i: usize, js: &[u32], a: &mut SVector<f64, D>, d: &mut f64) {
+        dispatch!(self, fluid_body, fluid_avx2, (i, js, a, d))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fluid_avx2<const P: bool>(&self, i: usize, js: &[u32], a: &mut SVector<f64, D>, d: &mut f64) {
+        self.fluid_body::<F4, P>(i, js, a, d)
+    }
+
+    #[inline(always)]
+    fn fluid_body<T: Real, const P: bool>(&self, i: usize, js: &[u32], a: &mut SVector<f64, D>, d: &mut f64) {
+        let (xi, ri, pi) = (self.x[i], T::splat(self.rho[i]), T::splat(self.p[i]));
+        let (vi, bi): ([T; D], [T; D]) = (splat_vec(&self.v[i]), splat_vec(&self.bodies[i]));
+        let (m, s2) = (T::splat(self.m), T::splat(self.s2));
+        for block in js.chunks(T::WIDTH) {
+            let idx = lanes_of(block);
+            let (xj, vj) = (Self::load_vec::<T>(self.x, &idx), Self::load_vec::<T>(self.v, &idx));
+            let (rj, pj, volj) = (Self::load::<T>(self.rho, &idx), Self::load::<T>(self.p, &idx), Self::load::<T>(self.vol, &idx));
+            let r = self.separation::<T, P>(&xi, &xj);
+            let r2 = dot(&r, &r);
+            let beyond = r2.ge(s2);
+            if T::WIDTH == 1 && T::holds(beyond, 0) {
+                continue;
+            }
+            let f = self.kernel.grad_factor_of(r2.sqrt());
+            let vij = sub(&vi, &vj);
+            let tp = pressure(m, pi, pj, ri, rj, f, &r);
+            let (td, tv) = one_sided(self.diff, self.visc, m, f, &r, r2, &vij, ri, rj, volj, &bi);
+            for l in 0..block.len() {
+                if !T::holds(beyond, l) {
+                    for k in 0..D {
+                        a[k] -= tp[k].lane(l);
+                    }
+                    *d += td.lane(l);
+                    for k in 0..D {
+                        a[k] += tv[k].lane(l);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Fluid particle i's fluid-wall sums over the wall particles `ws` with states
+    /// `states`: `d += continuity; a += pressure and viscous part a_w; q -= x_w x a_w`.
+    #[inline]
+    pub fn walls(&self, i: usize, ws: &[u32], states: &[WallState<D>], a: &mut SVector<f64, D>, d: &mut f64, q: &mut f64) {
+        dispatch!(self, walls_body, walls_avx2, (i, ws, states, a, d, q))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn walls_avx2<const P: bool>(&self, i: usize, ws: &[u32], states: &[WallState<D>], a: &mut SVector<f64, D>, d: &mut f64, q: &mut f64) {
+        self.walls_body::<F4, P>(i, ws, states, a, d, q)
+    }
+
+    #[inline(always)]
+    fn walls_body<T: Real, const P: bool>(&self, i: usize, ws: &[u32], states: &[WallState<D>], a: &mut SVector<f64, D>, d: &mut f64, q: &mut f64) {
+        let (xi, ri, pi) = (self.x[i], T::splat(self.rho[i]), T::splat(self.p[i]));
+        let vi: [T; D] = splat_vec(&self.v[i]);
+        let s2 = T::splat(self.s2);
+        for block in ws.chunks(T::WIDTH) {
+            let idx = lanes_of(block);
+            let xw = Self::load_vec::<T>(self.walls_x, &idx);
+            let r = self.separation::<T, P>(&xi, &xw);
+            let r2 = dot(&r, &r);
+            let beyond = r2.ge(s2);
+            if T::WIDTH == 1 && T::holds(beyond, 0) {
+                continue;
+            }
+            let f = self.kernel.grad_factor_of(r2.sqrt());
+            let st: [&WallState<D>; 4] = std::array::from_fn(|l| &states[idx[l]]);
+            let vw: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| st[l].v[k]));
+            let (rw, pw, volw) = (T::from_lanes(|l| st[l].rho), T::from_lanes(|l| st[l].p), Self::load::<T>(self.walls_vol, &idx));
+            let (td, ta) = from_wall(self.visc, f, &r, r2, &vi, ri, pi, pw, rw, &vw, volw);
+            // The wall feels -m a_w at x_w.
+            let tq = xw[0] * ta[1] - xw[1] * ta[0];
+            for l in 0..block.len() {
+                if !T::holds(beyond, l) {
+                    *d += td.lane(l);
+                    for k in 0..D {
+                        a[k] += ta[k].lane(l);
+                    }
+                    *q -= tq.lane(l);
+                }
+            }
+        }
+    }
+
+    /// A wall particle's sums at `xw` over its fluid neighbours `fs` (`r = x_w - x_f`),
+    /// per neighbour in list order.
+    #[inline]
+    pub fn wall_sums(&self, xw: &SVector<f64, D>, fs: &[u32]) -> WallSums<D> {
+        dispatch!(self, wall_sums_body, wall_sums_avx2, (xw, fs))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn wall_sums_avx2<const P: bool>(&self, xw: &SVector<f64, D>, fs: &[u32]) -> WallSums<D> {
+        self.wall_sums_body::<F4, P>(xw, fs)
+    }
+
+    #[inline(always)]
+    fn wall_sums_body<T: Real, const P: bool>(&self, xw: &SVector<f64, D>, fs: &[u32]) -> WallSums<D> {
+        let s2 = T::splat(self.s2);
+        let mut s = WallSums::<D>::default();
+        for block in fs.chunks(T::WIDTH) {
+            let idx = lanes_of(block);
+            let r = self.separation::<T, P>(xw, &Self::load_vec::<T>(self.x, &idx));
+            let r2 = dot(&r, &r);
+            let beyond = r2.ge(s2);
+            if T::WIDTH == 1 && T::holds(beyond, 0) {
+                continue;
+            }
+            let wk = self.kernel.w_of(r2.sqrt());
+            let (rf, pf) = (Self::load::<T>(self.rho, &idx), Self::load::<T>(self.p, &idx));
+            let tpw = pf * wk;
+            let tr = scale(&r, rf * wk);
+            let vf = Self::load_vec::<T>(self.v, &idx);
+            let tvw = scale(&vf, wk);
+            for l in 0..block.len() {
+                if !T::holds(beyond, l) {
+                    s.w += wk.lane(l);
+                    s.pw += tpw.lane(l);
+                    for k in 0..D {
+                        s.rho_r[k] += tr[k].lane(l);
+                        s.vw[k] += tvw[k].lane(l);
+                    }
+                }
+            }
+        }
+        s
+    }
+}
