@@ -70,8 +70,13 @@ const UNITS: [(&str, [i32; 4]); 13] = [
     ("s", [0, 0, 1, 0]),
 ];
 
-fn esc(s: &str) -> String {
+/// `s` escaped for an XML attribute or text (`&`, `<`, `>`, `'`, `"`).
+pub fn escape(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
+}
+
+fn esc(s: &str) -> String {
+    escape(s)
 }
 
 /// Whether `unit` is declared in the FMU's `UnitDefinitions` (other units are left out

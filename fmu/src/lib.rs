@@ -1,8 +1,10 @@
 //! FMI co-simulation for slosh: export (FMI 2.0 and 3.0) and import (FMI 2.0 and 3.0).
 //!
 //! * [`fmi2`]: the C types of the interface, written from the standard.
-//! * [`roll`] and [`export`]: the roll model's FMU, its `modelDescription.xml` and the
-//!   `.fmu` archive (the library itself is the workspace crate `slosh-roll-fmu`).
+//! * [`export`] and [`describe`]: what writing an FMU takes, for any component (the
+//!   FMI version, the library, its `modelDescription.xml` and the `.fmu` archive); the
+//!   roll FMU (crate `slosh-roll-fmu`) and the liquid FMUs (`slosh-liquid-fmu`) derive
+//!   their interfaces from their components and write their FMUs with it.
 //! * [`slave`] and [`slave_c`]: the exporting side for any component,
 //!   [`slave::ComponentSlave`] behind the FMI 2.0 and 3.0 C functions that a cdylib
 //!   defines with [`export_fmi!`].
@@ -15,7 +17,6 @@ pub mod describe;
 pub mod export;
 pub mod fmi2;
 mod import;
-pub mod roll;
 pub mod slave;
 pub mod slave_c;
 

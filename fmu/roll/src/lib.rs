@@ -9,10 +9,12 @@
 //! logger. What is particular to the roll model is [`slave::RollModel`]. FMI 3.0's value
 //! references are unique across types: the enumeration `mass_motion` is
 //! `VR3_MASS_MOTION` (read and written as Int64), the string `mass_motion_file`
-//! `VR3_MASS_MOTION_FILE`, the independent `time` `VR3_TIME` (`slosh_fmu::roll`).
+//! `VR3_MASS_MOTION_FILE`, the independent `time` `VR3_TIME` ([`interface`]).
 #![deny(missing_docs)]
 #![allow(clippy::missing_safety_doc)]
 
+pub mod export;
+pub mod interface;
 pub mod slave;
 
 slosh_fmu::export_fmi!(slave::RollModel);
@@ -21,7 +23,7 @@ slosh_fmu::export_fmi!(slave::RollModel);
 mod tests {
     use super::*;
     use slosh_fmu::fmi2::{self, CallbackFunctions, FmiString, Status};
-    use slosh_fmu::roll::{self, VR3_MASS_MOTION, VR3_MASS_MOTION_FILE, VR3_TIME};
+    use crate::interface::{self as roll, VR3_MASS_MOTION, VR3_MASS_MOTION_FILE, VR3_TIME};
     use std::ffi::{c_char, c_int, c_void};
     use std::sync::Mutex;
 
@@ -53,11 +55,11 @@ mod tests {
     fn calls_log_through_the_callback_by_category() {
         let logger: fmi2::CallbackLogger = Some(unsafe { std::mem::transmute::<Fixed, unsafe extern "C" fn(_, _, _, _, _, ...)>(sink as Fixed) });
         let cb = CallbackFunctions { logger, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() };
-        let guid = std::ffi::CString::new(slosh_fmu::roll::GUID).unwrap();
+        let guid = std::ffi::CString::new(crate::interface::GUID).unwrap();
         unsafe {
             let c = fmi2Instantiate(c"x".as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 1);
             assert!(!c.is_null());
-            let vr = [slosh_fmu::roll::VR_MASS_MOTION];
+            let vr = [crate::interface::VR_MASS_MOTION];
             assert_eq!(fmi2SetInteger(c, vr.as_ptr(), 1, [3].as_ptr()), 0);
             assert_eq!(fmi2EnterInitializationMode(c), 0);
             assert_eq!(fmi2ExitInitializationMode(c), 0);

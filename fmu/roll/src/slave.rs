@@ -13,8 +13,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use slosh_coupler::Causality;
-use slosh_fmu::roll::{self, Kind, Law, VR3_MASS_MOTION, VR3_MASS_MOTION_FILE, VR3_TIME};
 use slosh_structure::{MassMotion, RollParams, Sinusoid, SphericRoll, Still, StructureComponent, TableColumns, Tabulated};
+
+use crate::interface::{self as roll, Law, REAL_SETTINGS, VR3_MASS_MOTION, VR3_MASS_MOTION_FILE, VR3_TIME};
 
 pub use slosh_fmu::slave::{c_str, fmi3_names, resource_dir, Category, ComponentSlave, Fmi3LogMessage, FmuState, Logger, Phase, SlaveError, SlaveModel, R};
 
@@ -52,7 +53,8 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// The start values of `modelDescription.xml` (one source: [`roll::variables`]).
+    /// The start values of `modelDescription.xml`: the model's default parameters (the
+    /// component's start values) and those of [`REAL_SETTINGS`].
     fn default() -> Self {
         let mut s = Settings {
             params: RollParams::default(),
@@ -65,52 +67,29 @@ impl Default for Settings {
             ramp: 0.0,
             xi_still: 0.0,
             table_period: 0.0,
-            law: 0,
-            file: String::new(),
+            law: Law::Table as i32,
+            file: roll::TABLE_RESOURCE.to_string(),
         };
-        for v in roll::variables() {
-            match v.kind {
-                Kind::Real { start: Some(x), .. } if v.causality == "parameter" => {
-                    if let Some(slot) = s.real_mut(v.value_ref) {
-                        *slot = x;
-                    }
-                }
-                Kind::Law { start } => s.law = start,
-                Kind::Text { start } => s.file = start.to_string(),
-                _ => {}
-            }
+        for r in &REAL_SETTINGS {
+            *(r.field)(&mut s) = r.start;
         }
         s
     }
 }
 
-impl Settings {
-    /// The real setting with value reference `vr`, if it is one.
-    pub fn real_mut(&mut self, vr: u32) -> Option<&mut f64> {
-        let p = &mut self.params;
-        // The model parameters: the one table of them, from VR_FIRST_MODEL_PARAM on.
-        let param = vr.checked_sub(roll::VR_FIRST_MODEL_PARAM).and_then(|k| RollParams::TABLE.get(k as usize));
-        Some(match vr {
-            _ if param.is_some() => (param.expect("just found").field)(p),
-            roll::VR_MAX_SUBSTEP => &mut self.max_substep,
-            roll::VR_PHI_START => &mut self.phi_start,
-            roll::VR_PHI_DOT_START => &mut self.phi_dot_start,
-            roll::VR_AMPLITUDE => &mut self.amplitude,
-            roll::VR_PERIOD => &mut self.period,
-            roll::VR_PHASE_DEG => &mut self.phase_deg,
-            roll::VR_RAMP => &mut self.ramp,
-            roll::VR_XI_STILL => &mut self.xi_still,
-            roll::VR_TABLE_PERIOD => &mut self.table_period,
-            _ => return None,
-        })
-    }
-}
+/// A real variable of the FMU as the slave sees it: `(name, value reference,
+/// causality, start value)`.
+type RealVariable = (String, u32, Causality, Option<f64>);
 
 /// The roll FMU's model: its resources folder (for the table law's file) and the last
 /// table read from it.
 pub struct RollModel {
     resources: Option<PathBuf>,
     table: Option<(PathBuf, Arc<Tabulated>)>,
+    /// The FMU's real variables (read once from the interface).
+    variables: Vec<RealVariable>,
+    /// The component's parameters: value reference -> the field of the model's parameters.
+    params: Vec<(u32, fn(&mut RollParams) -> &mut f64)>,
 }
 
 impl RollModel {
@@ -144,7 +123,27 @@ impl SlaveModel for RollModel {
         if token != roll::GUID {
             return Err(SlaveError::error(format!("instantiation token {token} does not match this FMU's {}", roll::GUID)));
         }
-        Ok(Self { resources: resources.map(Path::to_path_buf), table: None })
+        let variables = roll::variables()
+            .into_iter()
+            .filter_map(|v| match v.kind {
+                roll::Kind::Real { start, .. } => {
+                    let c = match v.causality {
+                        "input" => Causality::Input,
+                        "output" => Causality::Output,
+                        "parameter" => Causality::Parameter,
+                        _ => Causality::Local,
+                    };
+                    Some((v.name, v.value_ref, c, start))
+                }
+                _ => None,
+            })
+            .collect();
+        let params = roll::component_variables()
+            .into_iter()
+            .filter(|v| v.2 == Causality::Parameter)
+            .map(|v| RollParams::parameter(&v.0).map(|d| (v.1, d.field)).ok_or_else(|| SlaveError::error(format!("the component's parameter `{}` is not a roll parameter", v.0))))
+            .collect::<R<_>>()?;
+        Ok(Self { resources: resources.map(Path::to_path_buf), table: None, variables, params })
     }
 
     fn default_settings(&self) -> Settings {
@@ -170,25 +169,15 @@ impl SlaveModel for RollModel {
     }
 
     fn real_variables(&self) -> Vec<(String, u32, Causality, Option<f64>)> {
-        roll::variables()
-            .into_iter()
-            .filter_map(|v| match v.kind {
-                Kind::Real { start, .. } => {
-                    let c = match v.causality {
-                        "input" => Causality::Input,
-                        "output" => Causality::Output,
-                        "parameter" => Causality::Parameter,
-                        _ => Causality::Local,
-                    };
-                    Some((v.name.to_string(), v.value_ref, c, start))
-                }
-                _ => None,
-            })
-            .collect()
+        self.variables.clone()
     }
 
     fn real_setting<'a>(&self, settings: &'a mut Settings, vr: u32) -> Option<&'a mut f64> {
-        settings.real_mut(vr)
+        if let Some(r) = roll::real_setting(vr) {
+            return Some((r.field)(settings));
+        }
+        let (_, field) = self.params.iter().find(|(v, _)| *v == vr)?;
+        Some(field(&mut settings.params))
     }
 
     fn set_integer(&self, s: &mut Settings, vr: u32, value: i32) -> R<()> {
@@ -202,7 +191,7 @@ impl SlaveModel for RollModel {
 
     fn get_integer(&self, s: &Settings, vr: u32) -> R<i32> {
         if vr != roll::VR_MASS_MOTION {
-            return Err(SlaveError::error(format!("fmi2GetInteger: no integer variable with value reference {vr}")));
+            return Err(SlaveError::error(format!("no integer variable with value reference {vr}")));
         }
         Ok(s.law)
     }
@@ -215,7 +204,7 @@ impl SlaveModel for RollModel {
 
     fn get_string(&self, s: &Settings, vr: u32) -> R<String> {
         if vr != roll::VR_MASS_MOTION_FILE {
-            return Err(SlaveError::error(format!("fmi2GetString: no string variable with value reference {vr}")));
+            return Err(SlaveError::error(format!("no string variable with value reference {vr}")));
         }
         Ok(s.file.clone())
     }
@@ -248,6 +237,9 @@ impl SlaveModel for RollModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The value reference of `Q_fluid`, the input.
+    const VR_Q_FLUID: u32 = 0;
 
     fn slave() -> RollSlave {
         RollSlave::instantiate("t", 1, roll::GUID, None, Logger::new(None, "t", false)).unwrap()
@@ -298,8 +290,8 @@ mod tests {
         assert!(s.enter_initialization().unwrap_err().message.contains("no resource location"));
         let mut s = running(0.54);
         assert!(s.set_real(8, 30.0).unwrap_err().message.contains("cannot change"));
-        assert!(s.set_real(roll::VR_Q_FLUID, f64::NAN).is_err());
-        assert!(s.set_input_derivative(roll::VR_Q_FLUID, 2, 1.0).unwrap_err().message.contains("order 2"));
+        assert!(s.set_real(VR_Q_FLUID, f64::NAN).is_err());
+        assert!(s.set_input_derivative(VR_Q_FLUID, 2, 1.0).unwrap_err().message.contains("order 2"));
         assert!(s.do_step(0.0, -1.0).is_err());
         assert!(s.do_step(0.5, 1e-3).unwrap_err().message.contains("model is at t = 0"));
         assert_eq!(s.phase(), Phase::Failed);
@@ -311,7 +303,7 @@ mod tests {
     fn serialised_states_move_between_instances() {
         let mut a = running(0.2);
         for k in 0..700 {
-            a.set_real(roll::VR_Q_FLUID, (k as f64 * 0.01).sin()).unwrap();
+            a.set_real(VR_Q_FLUID, (k as f64 * 0.01).sin()).unwrap();
             a.do_step(k as f64 * 1e-3, 1e-3).unwrap();
         }
         let st = a.get_state().unwrap();
@@ -322,7 +314,7 @@ mod tests {
         assert_eq!(b.phase(), Phase::StepMode);
         for k in 700..1400 {
             for s in [&mut a, &mut b] {
-                s.set_real(roll::VR_Q_FLUID, (k as f64 * 0.01).sin()).unwrap();
+                s.set_real(VR_Q_FLUID, (k as f64 * 0.01).sin()).unwrap();
                 s.do_step(k as f64 * 1e-3, 1e-3).unwrap();
             }
             for vr in 1..=5 {

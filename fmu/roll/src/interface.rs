@@ -1,58 +1,121 @@
-//! The exported roll FMU's interface: its variables, value references and defaults,
-//! shared by the FMU's library (`slosh-roll-fmu`) and by the exporter that writes its
-//! `modelDescription.xml`.
+//! The roll FMU's interface: its variables, value references and defaults, and its
+//! `modelDescription.xml` and documentation for FMI 2.0 and 3.0, shared by the
+//! library's slave ([`crate::slave`]) and by the exporter ([`crate::export`]).
 //!
-//! The real variables `0..=13` are exactly those of
-//! `slosh_structure::StructureComponent<SphericRoll>` (same names and value
-//! references: the FMU forwards them unchanged); the FMU adds the settings that the
-//! native case file gives outside the model's parameters (the mass-motion law, the
-//! initial state, the sub-step).
+//! The real variables are derived from the component the FMU runs,
+//! `slosh_structure::StructureComponent<SphericRoll>` ([`component_variables`]): the
+//! same names, value references (`0..=13`), causalities and units, the FMU forwards
+//! them unchanged; the parameters' descriptions are those of the model's table of
+//! parameters ([`RollParams::TABLE`]). The FMU adds the settings that the native case
+//! file gives outside the model's parameters: the real ones are the table
+//! [`REAL_SETTINGS`] (value references from [`VR_FIRST_SETTING`] on, in its order), the
+//! mass-motion law ([`VR_MASS_MOTION`], an enumeration) and its file
+//! ([`VR_MASS_MOTION_FILE`], a string).
 
 use std::fmt::Write as _;
+use std::sync::Arc;
 
-use slosh_coupler::interface::{InterfaceVariable, PHI, PHI_DDOT, PHI_DOT, Q_FLUID, WORK_FLUID, XI, XI_DOT};
-use slosh_structure::RollParams;
+use slosh_coupler::interface::{PHI, PHI_DDOT, PHI_DOT, Q_FLUID, XI, XI_DOT};
+use slosh_coupler::{Causality, Component};
+use slosh_fmu::describe::escape as esc;
+use slosh_fmu::fmi2::LOG_CATEGORIES;
+use slosh_structure::{RollParams, SphericRoll, Still, StructureComponent};
 
-use crate::fmi2::LOG_CATEGORIES;
+use crate::slave::Settings;
 
 /// The model identifier: the library's name inside `binaries/linux64/`.
 pub const MODEL_IDENTIFIER: &str = "RollSdof";
 /// The model name.
 pub const MODEL_NAME: &str = "SPHERIC Test 9 roll model";
-/// The GUID written into `modelDescription.xml` and checked at instantiation.
+/// The GUID written into `modelDescription.xml` (FMI 3.0: the instantiation token) and
+/// checked at instantiation. Fixed: FMUs exported earlier and the tools that saved it
+/// with their settings name it.
 pub const GUID: &str = "{5d0c3a7e-8b41-4f1e-9a2d-6c1f0e9b7a31}";
 /// The measured record shipped under `resources/` and used by the `table` law.
 pub const TABLE_RESOURCE: &str = "spheric9_T1-94_A100mm.csv";
 
-/// Real value reference of the input `Q_fluid`.
-pub const VR_Q_FLUID: u32 = 0;
-/// Real value references of the outputs `phi`, `phi_dot`, `phi_ddot`, `xi`, `xi_dot`.
-pub const VR_OUTPUTS: [u32; 5] = [1, 2, 3, 4, 5];
-/// First real value reference of the model parameters (`I0`, `m`, `S_G`, `K_df`, `B_phi`, `g`).
-pub const VR_FIRST_MODEL_PARAM: u32 = 8;
-/// Real value reference of `max_substep`.
-pub const VR_MAX_SUBSTEP: u32 = 100;
-/// Real value reference of `phi_start`.
-pub const VR_PHI_START: u32 = 101;
-/// Real value reference of `phi_dot_start`.
-pub const VR_PHI_DOT_START: u32 = 102;
-/// Real value reference of the sinusoid's `amplitude`.
-pub const VR_AMPLITUDE: u32 = 103;
-/// Real value reference of the sinusoid's `period`.
-pub const VR_PERIOD: u32 = 104;
-/// Real value reference of the sinusoid's `phase_deg`.
-pub const VR_PHASE_DEG: u32 = 105;
-/// Real value reference of the sinusoid's `ramp`.
-pub const VR_RAMP: u32 = 106;
-/// Real value reference of `xi_still`, the position of a still mass.
-pub const VR_XI_STILL: u32 = 107;
-/// Real value reference of `table_period`, the mean period to play the table at (0: as
-/// tabulated).
-pub const VR_TABLE_PERIOD: u32 = 108;
+/// The value reference of the first real setting of [`REAL_SETTINGS`]; the others follow.
+pub const VR_FIRST_SETTING: u32 = 100;
 /// Integer (enumeration) value reference of `mass_motion`.
 pub const VR_MASS_MOTION: u32 = 0;
 /// String value reference of `mass_motion_file`.
 pub const VR_MASS_MOTION_FILE: u32 = 0;
+
+/// One real setting of the FMU beside the component's parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct RealSetting {
+    /// Its name in `modelDescription.xml`.
+    pub name: &'static str,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Its start value.
+    pub start: f64,
+    /// A sentence.
+    pub description: &'static str,
+    /// Its field in the FMU's settings.
+    pub field: fn(&mut Settings) -> &mut f64,
+}
+
+/// The FMU's real settings, in value-reference order from [`VR_FIRST_SETTING`]
+/// (`max_substep` is 100, `table_period` 108): new ones go at the end, so that the
+/// value references of FMUs already exported never change.
+pub const REAL_SETTINGS: [RealSetting; 9] = [
+    RealSetting { name: "max_substep", unit: "s", start: 5e-4, description: "largest RK4 sub-step inside a communication step", field: |s| &mut s.max_substep },
+    RealSetting { name: "phi_start", unit: "rad", start: 0.0, description: "initial roll angle", field: |s| &mut s.phi_start },
+    RealSetting { name: "phi_dot_start", unit: "rad/s", start: 0.0, description: "initial roll rate", field: |s| &mut s.phi_dot_start },
+    RealSetting { name: "amplitude", unit: "m", start: -0.1, description: "sinusoid law: amplitude (negative starts towards -x)", field: |s| &mut s.amplitude },
+    RealSetting { name: "period", unit: "s", start: 1.957, description: "sinusoid law: period", field: |s| &mut s.period },
+    RealSetting { name: "phase_deg", unit: "deg", start: 0.0, description: "sinusoid law: phase", field: |s| &mut s.phase_deg },
+    RealSetting { name: "ramp", unit: "s", start: 0.0, description: "sinusoid law: ramp time (0: none)", field: |s| &mut s.ramp },
+    RealSetting { name: "xi_still", unit: "m", start: 0.0, description: "still law: position of the mass", field: |s| &mut s.xi_still },
+    RealSetting {
+        name: "table_period",
+        unit: "s",
+        start: 0.0,
+        description: "table law: the mean period to play the table at, its shape kept (0: as tabulated; the case file's structure.mass_motion.period)",
+        field: |s| &mut s.table_period,
+    },
+];
+
+/// The real setting with value reference `vr`, if it is one.
+pub fn real_setting(vr: u32) -> Option<&'static RealSetting> {
+    vr.checked_sub(VR_FIRST_SETTING).and_then(|k| REAL_SETTINGS.get(k as usize))
+}
+
+/// The component the FMU runs, built with the default parameters and a still mass: the
+/// source of the FMU's real variables (its interface does not depend on the law).
+pub fn reference_component() -> StructureComponent<SphericRoll> {
+    let model = SphericRoll::new(RollParams::default(), Arc::new(Still { xi: 0.0 }), 0.0, 0.0, 0.0, 5e-4).expect("the default roll parameters are valid");
+    StructureComponent::new("roll", model)
+}
+
+/// The component's variables as the FMU's: `(name, value reference, causality, unit,
+/// start, description)`, the start values those of the component's inputs (0) and
+/// parameters (their defaults), a parameter's description that of the model's table.
+pub fn component_variables() -> Vec<(String, u32, Causality, String, Option<f64>, String)> {
+    let mut c = reference_component();
+    c.variables()
+        .to_vec()
+        .into_iter()
+        .map(|v| {
+            let start = match v.causality {
+                Causality::Input => Some(0.0),
+                Causality::Parameter => c.get_real(v.value_ref).ok(),
+                _ => None,
+            };
+            let description = match (v.causality, RollParams::parameter(&v.name)) {
+                (Causality::Parameter, Some(d)) => d.description.to_string(),
+                _ => v.description.clone(),
+            };
+            (v.name, v.value_ref, v.causality, v.unit, start, description)
+        })
+        .collect()
+}
+
+/// The value reference of the real variable `name` (the component's or a setting).
+pub fn real_vr(name: &str) -> Option<u32> {
+    variables().into_iter().find(|v| v.name == name && matches!(v.kind, Kind::Real { .. })).map(|v| v.value_ref)
+}
 
 /// The mass-motion laws selectable through the `mass_motion` enumeration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,7 +146,7 @@ pub enum Kind {
     /// A real with its unit and, for parameters and inputs, its start value.
     Real {
         /// Unit name (declared in `UnitDefinitions`).
-        unit: &'static str,
+        unit: String,
         /// Start value.
         start: Option<f64>,
     },
@@ -103,7 +166,7 @@ pub enum Kind {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FmuVariable {
     /// Name.
-    pub name: &'static str,
+    pub name: String,
     /// Value reference (per type).
     pub value_ref: u32,
     /// `parameter`, `input`, `output` or `local`.
@@ -111,16 +174,7 @@ pub struct FmuVariable {
     /// Type, unit and start.
     pub kind: Kind,
     /// A sentence.
-    pub description: &'static str,
-}
-
-fn real(name: &'static str, vr: u32, causality: &'static str, unit: &'static str, start: Option<f64>, d: &'static str) -> FmuVariable {
-    FmuVariable { name, value_ref: vr, causality, kind: Kind::Real { unit, start }, description: d }
-}
-
-/// A variable of the tank's interface, under its name and unit.
-fn iface(v: InterfaceVariable, vr: u32, causality: &'static str, start: Option<f64>, d: &'static str) -> FmuVariable {
-    real(v.name, vr, causality, v.unit, start, d)
+    pub description: String,
 }
 
 /// The roll FMU's dependencies by variable name, for both versions' `ModelStructure`:
@@ -129,12 +183,12 @@ fn iface(v: InterfaceVariable, vr: u32, causality: &'static str, start: Option<f
 /// initialisation (`phi` and `phi_dot` the start values, `xi` and `xi_dot` the
 /// mass-motion law, `phi_ddot` every parameter and input, in `vars` order: the
 /// equation of motion).
-type Dependencies = [(&'static str, Vec<&'static str>); 5];
+type Dependencies<'a> = [(&'a str, Vec<&'a str>); 5];
 
-fn model_structure(vars: &[FmuVariable]) -> (Dependencies, Dependencies) {
+fn model_structure(vars: &[FmuVariable]) -> (Dependencies<'_>, Dependencies<'_>) {
     let outputs = [(PHI.name, vec![]), (PHI_DOT.name, vec![]), (PHI_DDOT.name, vec![Q_FLUID.name]), (XI.name, vec![]), (XI_DOT.name, vec![])];
     let law = ["mass_motion", "mass_motion_file", "amplitude", "period", "phase_deg", "ramp", "xi_still"];
-    let all: Vec<&'static str> = vars.iter().filter(|v| v.causality == "parameter" || v.causality == "input").map(|v| v.name).collect();
+    let all: Vec<&str> = vars.iter().filter(|v| v.causality == "parameter" || v.causality == "input").map(|v| v.name.as_str()).collect();
     let initial = [
         (PHI.name, vec!["phi_start"]),
         (PHI_DOT.name, vec!["phi_dot_start"]),
@@ -145,51 +199,44 @@ fn model_structure(vars: &[FmuVariable]) -> (Dependencies, Dependencies) {
     (outputs, initial)
 }
 
-/// Every variable of the roll FMU, in `ModelVariables` order.
+fn causality_name(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+/// Every variable of the roll FMU, in `ModelVariables` order: the component's
+/// ([`component_variables`]), then the real settings ([`REAL_SETTINGS`]), the law and
+/// its file.
 pub fn variables() -> Vec<FmuVariable> {
-    let p = RollParams::default();
-    let mut v = vec![
-        iface(Q_FLUID, 0, "input", Some(0.0), "moment of the liquid on the tank about O"),
-        iface(PHI, 1, "output", None, "roll angle, counter-clockwise positive"),
-        iface(PHI_DOT, 2, "output", None, "roll rate"),
-        iface(PHI_DDOT, 3, "output", None, "roll acceleration"),
-        iface(XI, 4, "output", None, "moving mass position along the rail"),
-        iface(XI_DOT, 5, "output", None, "moving mass velocity"),
-        iface(WORK_FLUID, 6, "local", None, "work of Q_fluid on the roll since the start"),
-        real("inertia", 7, "local", "kg.m2", None, "the structure's own inertia about O now"),
-    ];
-    // The model parameters, from the one table of them.
-    v.extend(RollParams::TABLE.iter().zip(VR_FIRST_MODEL_PARAM..).map(|(d, vr)| real(d.name, vr, "parameter", d.unit, Some(d.get(&p)), d.description)));
+    let mut v: Vec<FmuVariable> = component_variables()
+        .into_iter()
+        .map(|(name, value_ref, c, unit, start, description)| FmuVariable { name, value_ref, causality: causality_name(c), kind: Kind::Real { unit, start }, description })
+        .collect();
+    v.extend(REAL_SETTINGS.iter().zip(VR_FIRST_SETTING..).map(|(s, value_ref)| FmuVariable {
+        name: s.name.into(),
+        value_ref,
+        causality: "parameter",
+        kind: Kind::Real { unit: s.unit.into(), start: Some(s.start) },
+        description: s.description.into(),
+    }));
     v.extend([
-        real("max_substep", VR_MAX_SUBSTEP, "parameter", "s", Some(5e-4), "largest RK4 sub-step inside a communication step"),
-        real("phi_start", VR_PHI_START, "parameter", "rad", Some(0.0), "initial roll angle"),
-        real("phi_dot_start", VR_PHI_DOT_START, "parameter", "rad/s", Some(0.0), "initial roll rate"),
-        real("amplitude", VR_AMPLITUDE, "parameter", "m", Some(-0.1), "sinusoid law: amplitude (negative starts towards -x)"),
-        real("period", VR_PERIOD, "parameter", "s", Some(1.957), "sinusoid law: period"),
-        real("phase_deg", VR_PHASE_DEG, "parameter", "deg", Some(0.0), "sinusoid law: phase"),
-        real("ramp", VR_RAMP, "parameter", "s", Some(0.0), "sinusoid law: ramp time (0: none)"),
-        real("xi_still", VR_XI_STILL, "parameter", "m", Some(0.0), "still law: position of the mass"),
-        real(
-            "table_period",
-            VR_TABLE_PERIOD,
-            "parameter",
-            "s",
-            Some(0.0),
-            "table law: the mean period to play the table at, its shape kept (0: as tabulated; the case file's structure.mass_motion.period)",
-        ),
         FmuVariable {
-            name: "mass_motion",
+            name: "mass_motion".into(),
             value_ref: VR_MASS_MOTION,
             causality: "parameter",
             kind: Kind::Law { start: Law::Table as i32 },
-            description: "mass-motion law: 1 table (from resources), 2 sinusoid, 3 still",
+            description: "mass-motion law: 1 table (from resources), 2 sinusoid, 3 still".into(),
         },
         FmuVariable {
-            name: "mass_motion_file",
+            name: "mass_motion_file".into(),
             value_ref: VR_MASS_MOTION_FILE,
             causality: "parameter",
             kind: Kind::Text { start: TABLE_RESOURCE },
-            description: "table law: CSV file (t_s, xi_m, dxi_dt_m_s, d2xi_dt2_m_s2), relative to the FMU's resources or absolute",
+            description: "table law: CSV file (t_s, xi_m, dxi_dt_m_s, d2xi_dt2_m_s2), relative to the FMU's resources or absolute".into(),
         },
     ]);
     v
@@ -212,10 +259,6 @@ const UNITS: [(&str, [i32; 4], f64); 14] = [
     ("s", [0, 0, 1, 0], 1.0),
     ("deg", [0, 0, 0, 1], std::f64::consts::PI / 180.0),
 ];
-
-fn esc(s: &str) -> String {
-    quick_xml::escape::escape(s).into_owned()
-}
 
 /// Writes `modelDescription.xml` of the roll FMU (FMI 2.0, co-simulation).
 pub fn model_description(version: &str) -> String {
@@ -262,9 +305,9 @@ pub fn model_description(version: &str) -> String {
         let _ = write!(
             x,
             r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="{}" variability="{variability}"{initial}>"#,
-            esc(v.name),
+            esc(&v.name),
             v.value_ref,
-            esc(v.description),
+            esc(&v.description),
             v.causality
         );
         match &v.kind {
@@ -363,9 +406,9 @@ pub fn model_description_fmi3(version: &str) -> String {
         };
         let head = format!(
             r#"name="{}" valueReference="{}" description="{}" causality="{}" variability="{variability}"{initial}"#,
-            esc(v.name),
+            esc(&v.name),
             value_ref_fmi3(v),
-            esc(v.description),
+            esc(&v.description),
             v.causality
         );
         match &v.kind {
@@ -414,11 +457,11 @@ pub fn documentation_html_for(version: &str, fmi3: bool) -> String {
         let _ = writeln!(
             rows,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(v.name),
+            esc(&v.name),
             v.causality,
             esc(&unit),
             esc(&start),
-            esc(v.description)
+            esc(&v.description)
         );
     }
     format!(
@@ -467,36 +510,30 @@ fn write_units(x: &mut String) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::import::{ModelDescription, VarType};
-    use slosh_structure::StructureComponent;
-    use slosh_coupler::{Causality, Component};
-    use slosh_structure::{SphericRoll, Still};
+    use slosh_fmu::{ModelDescription, VarType};
 
-    /// The FMU forwards real value references 0..=13 to the native component unchanged:
-    /// names, references and causalities must agree.
+    /// The value references and names of every variable, as FMUs exported earlier,
+    /// their `modelDescription.xml`, the tests and the docs know them: deriving them
+    /// from the component must not move one.
     #[test]
-    fn real_variables_are_those_of_the_native_component() {
-        let model = SphericRoll::new(RollParams::default(), std::sync::Arc::new(Still { xi: 0.0 }), 0.0, 0.0, 0.0, 5e-4).unwrap();
-        let comp = StructureComponent::new("s", model);
-        let fmu = variables();
-        for v in comp.variables() {
-            let f = fmu.iter().find(|f| f.name == v.name).unwrap_or_else(|| panic!("{} missing from the FMU", v.name));
-            assert_eq!(f.value_ref, v.value_ref, "{}", v.name);
-            let c = match v.causality {
-                Causality::Parameter => "parameter",
-                Causality::Input => "input",
-                Causality::Output => "output",
-                Causality::Local => "local",
-            };
-            assert_eq!(f.causality, c, "{}", v.name);
-            assert!(matches!(f.kind, Kind::Real { unit, .. } if unit == v.unit), "{}", v.name);
+    fn value_references_are_those_of_earlier_exports() {
+        let reals = [
+            "Q_fluid", "phi", "phi_dot", "phi_ddot", "xi", "xi_dot", "work_fluid", "inertia", "I0", "m", "S_G", "K_df", "B_phi", "g",
+        ];
+        let settings = ["max_substep", "phi_start", "phi_dot_start", "amplitude", "period", "phase_deg", "ramp", "xi_still", "table_period"];
+        let expected: Vec<(String, u32)> =
+            reals.iter().zip(0..).chain(settings.iter().zip(100..)).map(|(n, vr)| (n.to_string(), vr)).chain([("mass_motion".into(), 0), ("mass_motion_file".into(), 0)]).collect();
+        let got: Vec<(String, u32)> = variables().into_iter().map(|v| (v.name, v.value_ref)).collect();
+        assert_eq!(got, expected);
+        assert_eq!(real_vr("table_period"), Some(108));
+        let fmi3: Vec<u32> = variables().iter().map(value_ref_fmi3).collect();
+        assert_eq!(&fmi3[23..], &[VR3_MASS_MOTION, VR3_MASS_MOTION_FILE]);
+        // Every unit is declared.
+        for v in variables() {
+            if let Kind::Real { unit, .. } = &v.kind {
+                assert!(UNITS.iter().any(|(n, _, _)| n == unit), "{}: unit {unit} is not declared", v.name);
+            }
         }
-        assert_eq!(VR_FIRST_MODEL_PARAM, comp.value_ref("I0").unwrap());
-        // Value references are unique per type.
-        let mut reals: Vec<u32> = fmu.iter().filter(|v| matches!(v.kind, Kind::Real { .. })).map(|v| v.value_ref).collect();
-        reals.sort_unstable();
-        reals.dedup();
-        assert_eq!(reals.len(), fmu.iter().filter(|v| matches!(v.kind, Kind::Real { .. })).count());
     }
 
     #[test]
