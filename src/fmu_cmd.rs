@@ -153,9 +153,9 @@ pub fn run(cmd: FmuCommand, libs: &Libraries) -> Result<()> {
             if !overrides.is_empty() {
                 anyhow::bail!("fmu export: --set needs a case (with --slot fluid)");
             }
-            let names = [format!("{}.fmu", slosh_roll_fmu::interface::MODEL_IDENTIFIER), format!("{}-fmi3.fmu", slosh_roll_fmu::interface::MODEL_IDENTIFIER)];
+            let names = [format!("{}.fmu", slosh_roll_interface::interface::MODEL_IDENTIFIER), format!("{}-fmi3.fmu", slosh_roll_interface::interface::MODEL_IDENTIFIER)];
             refuse_earlier_export(&out, &names, overwrite)?;
-            let lib = library_file(lib.as_deref(), libs.roll, slosh_roll_fmu::export::LIBRARY_FILE)?;
+            let lib = library_file(lib.as_deref(), libs.roll, slosh_roll_interface::export::LIBRARY_FILE)?;
             let record = match table {
                 Some(t) => LibraryFile { path: t, _dir: None },
                 None => default_record()?,
@@ -171,7 +171,7 @@ pub fn run(cmd: FmuCommand, libs: &Libraries) -> Result<()> {
             for v in [FmiVersion::V2, FmiVersion::V3] {
                 // The error names the file at fault (the library, the table or the output
                 // folder) and the OS's reason once.
-                let path = slosh_roll_fmu::export::write_roll_fmu_version(&lib.path, &table, &out, v)
+                let path = slosh_roll_interface::export::write_roll_fmu_version(&lib.path, &table, &out, v)
                     .map_err(|e| anyhow::anyhow!("fmu export: {e}"))?;
                 println!("{}", path.display());
             }
@@ -248,12 +248,12 @@ fn time_steps(c: &mut dyn Component, steps: usize, dt: f64) -> Result<(f64, f64)
 
 fn bench(steps: usize, repeats: usize, lib: Option<PathBuf>, libs: &Libraries) -> Result<()> {
     let shown = lib.as_ref().map(|l| l.display().to_string()).unwrap_or_else(|| "built into slosh".into());
-    let lib_file = library_file(lib.as_deref(), libs.roll, slosh_roll_fmu::export::LIBRARY_FILE)?;
+    let lib_file = library_file(lib.as_deref(), libs.roll, slosh_roll_interface::export::LIBRARY_FILE)?;
     let lib = lib_file.path.clone();
     let record_file = default_record()?;
     let record = record_file.path.clone();
     let dir = std::env::temp_dir().join(format!("slosh-fmu-bench-{}", std::process::id()));
-    let fmu_path = slosh_roll_fmu::export::write_roll_fmu(&lib, &record, &dir)?;
+    let fmu_path = slosh_roll_interface::export::write_roll_fmu(&lib, &record, &dir)?;
     let dt = 1e-3;
     let table = Arc::new(Tabulated::from_csv(&record, &TableColumns::default())?);
     let (mut best_native, mut best_fmu) = (f64::INFINITY, f64::INFINITY);

@@ -206,8 +206,8 @@ pub fn model_description_fmi3(d: &Description, version: &str) -> String {
     with_time.push(RealVariable { name: "time".into(), value_ref: VR3_TIME, causality: "independent", unit: "s".into(), start: None, description: String::new() });
     write_units(&mut x, &with_time);
     let _ = writeln!(x, "  <LogCategories>");
-    for (n, desc) in LOG_CATEGORIES {
-        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(&desc.replace("fmi2", "fmi3")));
+    for (n, desc) in crate::fmi3::LOG_CATEGORIES {
+        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(desc));
     }
     let _ = writeln!(x, "  </LogCategories>");
     let (start, stop, step) = d.default_experiment;

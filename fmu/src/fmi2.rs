@@ -101,6 +101,19 @@ impl Status {
     }
 }
 
+impl From<crate::slave::Outcome> for Status {
+    fn from(o: crate::slave::Outcome) -> Self {
+        use crate::slave::Outcome;
+        match o {
+            Outcome::Ok => Status::Ok,
+            Outcome::Warning => Status::Warning,
+            Outcome::Discard => Status::Discard,
+            Outcome::Error => Status::Error,
+            Outcome::Fatal => Status::Fatal,
+        }
+    }
+}
+
 /// `fmi2Type`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,10 +9,14 @@
 //! applied when it is built), the time, and the FMU state (get, set, serialise), whose
 //! component part is the component's own serialised state ([`Component::serialize_state`]).
 //!
-//! The `extern "C"` functions over it are in [`crate::slave_c`]: a cdylib exports
-//! them for its model with [`crate::export_fmi!`]; there every call runs inside
-//! `catch_unwind` (a panic becomes a `Fatal` status and a failed instance, never an
-//! unwind into C).
+//! The slave speaks neither version's C: a failed call is a [`SlaveError`] with an
+//! [`Outcome`] (which each version's layer turns into its own status) and a message
+//! that names the calls it refers to in the words of the version the instance was made
+//! with ([`Call::name`]; the [`Logger`] knows it). The `extern "C"` functions over it
+//! are ordinary generic functions, [`crate::slave_c::fmi2`] and
+//! [`crate::slave_c::fmi3`]; a cdylib exports them for its model with
+//! [`crate::export_fmi!`]. There every call runs inside `catch_unwind` (a panic
+//! becomes a fatal status and a failed instance, never an unwind into C).
 
 use std::collections::BTreeMap;
 use std::ffi::{c_int, CStr, CString};
@@ -22,51 +26,103 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use slosh_coupler::{Causality, Component, SavedState};
 
-use crate::fmi2::{CallbackFunctions, Status, LOG_CATEGORIES};
+pub use crate::export::FmiVersion;
+use crate::fmi2::{CallbackFunctions, LOG_CATEGORIES};
 
-/// A failed call: the status to return and the message to log.
+/// How a call ended, in neither version's words: FMI 2.0's layer returns it as an
+/// `fmi2Status` ([`crate::fmi2::Status`]), FMI 3.0's as an `fmi3Status`
+/// ([`crate::fmi3::Status`]); the values mean the same in both standards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Outcome {
+    /// All well.
+    Ok,
+    /// Something is not right, but the computation can go on.
+    Warning,
+    /// The call was not carried out (a step: repeat it shorter, or stop).
+    Discard,
+    /// The call failed; the instance may still be reset or freed.
+    Error,
+    /// The instance is unusable.
+    Fatal,
+}
+
+/// A failed call: how it ended and the message to log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlaveError {
-    /// Status returned to the importer.
-    pub status: Status,
+    /// The outcome returned to the importer (as its version's status).
+    pub status: Outcome,
     /// Message sent to the logger.
     pub message: String,
 }
 
 impl SlaveError {
-    /// An `fmi2Error` with a message.
+    /// An error ([`Outcome::Error`]) with a message.
     pub fn error(message: impl Into<String>) -> Self {
-        Self { status: Status::Error, message: message.into() }
+        Self { status: Outcome::Error, message: message.into() }
+    }
+}
+
+/// The calls the slave's messages name: each is named in the words of the FMI version
+/// the instance was made with ([`Call::name`]), so that an FMI 3.0 importer reads of
+/// `fmi3SetFloat64` and `fmi3EnterInitializationMode`, an FMI 2.0 one of `fmi2SetReal`
+/// and `fmi2SetupExperiment`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Call {
+    /// `fmi2Instantiate`, `fmi3InstantiateCoSimulation`.
+    Instantiate,
+    /// `fmi2SetupExperiment`; FMI 3.0 gives the experiment to `fmi3EnterInitializationMode`.
+    SetupExperiment,
+    /// `fmi2EnterInitializationMode`, `fmi3EnterInitializationMode`.
+    EnterInitializationMode,
+    /// `fmi2ExitInitializationMode`, `fmi3ExitInitializationMode`.
+    ExitInitializationMode,
+    /// `fmi2Terminate`, `fmi3Terminate`.
+    Terminate,
+    /// `fmi2GetReal`, `fmi3GetFloat64`.
+    GetReal,
+    /// `fmi2SetReal`, `fmi3SetFloat64`.
+    SetReal,
+    /// `fmi2SetRealInputDerivatives` (FMI 3.0 has no input derivatives).
+    SetRealInputDerivatives,
+    /// `fmi2DoStep`, `fmi3DoStep`.
+    DoStep,
+    /// `fmi2GetFMUstate`, `fmi3GetFMUState`.
+    GetFmuState,
+    /// `fmi2SetFMUstate`, `fmi3SetFMUState`.
+    SetFmuState,
+    /// `fmi2SerializeFMUstate`, `fmi3SerializeFMUState`.
+    SerializeFmuState,
+    /// `fmi2DeSerializeFMUstate`, `fmi3DeserializeFMUState`.
+    DeserializeFmuState,
+}
+
+impl Call {
+    /// The C function's name in FMI `fmi`.
+    pub fn name(self, fmi: FmiVersion) -> &'static str {
+        let (v2, v3) = match self {
+            Call::Instantiate => ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+            Call::SetupExperiment => ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+            Call::EnterInitializationMode => ("fmi2EnterInitializationMode", "fmi3EnterInitializationMode"),
+            Call::ExitInitializationMode => ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
+            Call::Terminate => ("fmi2Terminate", "fmi3Terminate"),
+            Call::GetReal => ("fmi2GetReal", "fmi3GetFloat64"),
+            Call::SetReal => ("fmi2SetReal", "fmi3SetFloat64"),
+            Call::SetRealInputDerivatives => ("fmi2SetRealInputDerivatives", "input derivatives (which FMI 3.0 does not have)"),
+            Call::DoStep => ("fmi2DoStep", "fmi3DoStep"),
+            Call::GetFmuState => ("fmi2GetFMUstate", "fmi3GetFMUState"),
+            Call::SetFmuState => ("fmi2SetFMUstate", "fmi3SetFMUState"),
+            Call::SerializeFmuState => ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
+            Call::DeserializeFmuState => ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+        };
+        match fmi {
+            FmiVersion::V2 => v2,
+            FmiVersion::V3 => v3,
+        }
     }
 }
 
 /// A slave call's result.
 pub type R<T> = Result<T, SlaveError>;
-
-/// `message`, written by the slave shared with FMI 2.0, in FMI 3.0's words: the
-/// functions and statuses the FMI 3.0 importer called or got (`fmi2SetReal` is
-/// `fmi3SetFloat64`, `fmi2Error` is `fmi3Error`, ...).
-pub fn fmi3_names(message: &str) -> String {
-    const NAMES: [(&str, &str); 12] = [
-        ("fmi2SetRealInputDerivatives", "input derivatives (which FMI 3.0 does not have)"),
-        ("fmi2GetReal", "fmi3GetFloat64"),
-        ("fmi2SetReal", "fmi3SetFloat64"),
-        ("fmi2GetInteger", "fmi3GetInt64"),
-        ("fmi2SetInteger", "fmi3SetInt64"),
-        ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
-        ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
-        ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
-        ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
-        ("FMUstate", "FMUState"),
-        ("fmi2True", "true"),
-        ("fmi2False", "false"),
-    ];
-    let mut m = message.to_string();
-    for (a, b) in NAMES {
-        m = m.replace(a, b);
-    }
-    m.replace("fmi2", "fmi3")
-}
 
 /// The log categories, indexed as in [`LOG_CATEGORIES`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,7 +140,7 @@ pub enum Category {
 const ALL: usize = 4;
 
 /// The FMI 3.0 `fmi3LogMessageCallback` (not variadic).
-pub type Fmi3LogMessage = unsafe extern "C" fn(env: *mut std::ffi::c_void, status: c_int, category: *const std::ffi::c_char, message: *const std::ffi::c_char);
+pub type Fmi3LogMessage = crate::fmi3::LogMessageCallback;
 
 /// Where messages go.
 #[derive(Clone, Copy)]
@@ -94,9 +150,11 @@ enum Sink {
     Fmi3(*mut std::ffi::c_void, Fmi3LogMessage),
 }
 
-/// Sends messages to the importer's logger callback, filtered by category.
+/// Sends messages to the importer's logger callback, filtered by category; knows the
+/// FMI version of the instance it logs for (its statuses and its words).
 pub struct Logger {
     sink: Sink,
+    fmi: FmiVersion,
     instance: CString,
     enabled: [bool; LOG_CATEGORIES.len()],
 }
@@ -110,16 +168,22 @@ impl Logger {
     pub fn new(callbacks: Option<CallbackFunctions>, instance: &str, logging_on: bool) -> Self {
         let instance = CString::new(instance.replace('\0', "")).unwrap_or_default();
         let sink = callbacks.map(Sink::Fmi2).unwrap_or(Sink::None);
-        Self { sink, instance, enabled: [true, true, true, logging_on, false] }
+        Self { sink, fmi: FmiVersion::V2, instance, enabled: [true, true, true, logging_on, false] }
     }
 
     /// An FMI 3.0 logger (`logMessage` with its instance environment).
     pub fn new_fmi3(env: *mut std::ffi::c_void, log: Option<Fmi3LogMessage>, instance: &str, logging_on: bool) -> Self {
         let mut l = Self::new(None, instance, logging_on);
+        l.fmi = FmiVersion::V3;
         if let Some(f) = log {
             l.sink = Sink::Fmi3(env, f);
         }
         l
+    }
+
+    /// The FMI version of the instance.
+    pub fn fmi(&self) -> FmiVersion {
+        self.fmi
     }
 
     /// Whether a message of `category` would be sent.
@@ -127,7 +191,7 @@ impl Logger {
         self.enabled[category as usize] || self.enabled[ALL]
     }
 
-    /// `fmi2SetDebugLogging`: no categories means all of them.
+    /// `fmi2SetDebugLogging`, `fmi3SetDebugLogging`: no categories means all of them.
     pub fn set(&mut self, on: bool, categories: &[String]) -> R<()> {
         if categories.is_empty() {
             self.enabled = [on; LOG_CATEGORIES.len()];
@@ -136,7 +200,7 @@ impl Logger {
         for c in categories {
             let k = LOG_CATEGORIES.iter().position(|(n, _)| n == c).ok_or_else(|| {
                 SlaveError::error(format!(
-                    "fmi2SetDebugLogging: unknown log category `{c}` (known: {})",
+                    "unknown log category `{c}` (known: {})",
                     LOG_CATEGORIES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
                 ))
             })?;
@@ -146,7 +210,7 @@ impl Logger {
     }
 
     /// Sends `message` if its category is enabled.
-    pub fn log(&self, status: Status, category: Category, message: &str) {
+    pub fn log(&self, status: Outcome, category: Category, message: &str) {
         if !self.enabled(category) {
             return;
         }
@@ -162,13 +226,13 @@ impl Logger {
                 // SAFETY: the importer promised a valid logger for the instance's life; the
                 // format has no conversion, so no variadic argument is read.
                 unsafe {
-                    f(cb.component_environment, self.instance.as_ptr(), status as c_int, cat.as_ptr(), msg.as_ptr());
+                    f(cb.component_environment, self.instance.as_ptr(), crate::fmi2::Status::from(status) as c_int, cat.as_ptr(), msg.as_ptr());
                 }
             }
             Sink::Fmi3(env, f) => {
-                let msg = CString::new(fmi3_names(message).replace('\0', " ")).unwrap_or_default();
+                let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
                 // SAFETY: the importer promised a valid callback for the instance's life.
-                unsafe { f(env, status as c_int, cat.as_ptr(), msg.as_ptr()) };
+                unsafe { f(env, crate::fmi3::Status::from(status) as c_int, cat.as_ptr(), msg.as_ptr()) };
             }
         }
     }
@@ -177,13 +241,13 @@ impl Logger {
 /// The FMI state machine's states (co-simulation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
-    /// After `fmi2Instantiate` or `fmi2Reset`.
+    /// After instantiation or a reset.
     Instantiated,
-    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    /// Between entering and leaving initialisation mode.
     Initialization,
     /// Stepping.
     StepMode,
-    /// After `fmi2Terminate`.
+    /// After terminating.
     Terminated,
     /// After a failed step or a panic: only reset and free remain.
     Failed,
@@ -249,24 +313,24 @@ pub trait SlaveModel: Send + Sized + 'static {
         None
     }
 
-    /// `fmi2SetInteger` of a setting (the model has none by default).
+    /// Sets the integer setting `vr` (the model has none by default).
     fn set_integer(&self, _settings: &mut Self::Settings, vr: u32, _value: i32) -> R<()> {
-        Err(SlaveError::error(format!("fmi2SetInteger: no integer variable with value reference {vr}")))
+        Err(SlaveError::error(format!("no integer variable with value reference {vr}")))
     }
 
-    /// `fmi2GetInteger` of a setting.
+    /// The integer setting `vr`.
     fn get_integer(&self, _settings: &Self::Settings, vr: u32) -> R<i32> {
-        Err(SlaveError::error(format!("fmi2GetInteger: no integer variable with value reference {vr}")))
+        Err(SlaveError::error(format!("no integer variable with value reference {vr}")))
     }
 
-    /// `fmi2SetString` of a setting.
+    /// Sets the string setting `vr`.
     fn set_string(&self, _settings: &mut Self::Settings, vr: u32, _value: &str) -> R<()> {
-        Err(SlaveError::error(format!("fmi2SetString: no string variable with value reference {vr}")))
+        Err(SlaveError::error(format!("no string variable with value reference {vr}")))
     }
 
-    /// `fmi2GetString` of a setting.
+    /// The string setting `vr`.
     fn get_string(&self, _settings: &Self::Settings, vr: u32) -> R<String> {
-        Err(SlaveError::error(format!("fmi2GetString: no string variable with value reference {vr}")))
+        Err(SlaveError::error(format!("no string variable with value reference {vr}")))
     }
 
     /// The FMI 3.0 value reference of the independent variable `time`.
@@ -372,7 +436,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
     /// `fmi2Instantiate`: checks the kind, reads the resource location URI.
     pub fn instantiate(name: &str, fmu_type: c_int, token: &str, resource_uri: Option<&str>, log: Logger) -> R<Self> {
         if fmu_type != 1 {
-            return Err(SlaveError::error(format!("fmi2Instantiate: fmuType {fmu_type} is not fmi2CoSimulation (1); this FMU offers co-simulation only")));
+            return Err(SlaveError::error(format!("fmuType {fmu_type} is not fmi2CoSimulation (1); this FMU offers co-simulation only")));
         }
         let resources = match resource_uri {
             Some(u) if !u.is_empty() => Some(resource_dir(u)?),
@@ -444,8 +508,14 @@ impl<M: SlaveModel> ComponentSlave<M> {
         }
     }
 
+    /// The name of `call` in the instance's FMI version.
+    fn call(&self, call: Call) -> &'static str {
+        call.name(self.log.fmi())
+    }
+
     fn comp(&mut self) -> R<&mut M::C> {
-        self.component.as_mut().ok_or_else(|| SlaveError::error("the model is not built yet (call fmi2EnterInitializationMode first)"))
+        let enter = self.call(Call::EnterInitializationMode);
+        self.component.as_mut().ok_or_else(|| SlaveError::error(format!("the model is not built yet (call {enter} first)")))
     }
 
     fn variable(&self, vr: u32) -> Option<(String, Causality, Option<f64>)> {
@@ -471,7 +541,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
     fn settable(&self, what: &str) -> R<()> {
         match self.phase {
             Phase::Instantiated | Phase::Initialization => Ok(()),
-            p => Err(SlaveError::error(format!("parameter `{what}` cannot change in state {p:?} (only before fmi2ExitInitializationMode)"))),
+            p => Err(SlaveError::error(format!("parameter `{what}` cannot change in state {p:?} (only before {})", self.call(Call::ExitInitializationMode)))),
         }
     }
 
@@ -490,19 +560,18 @@ impl<M: SlaveModel> ComponentSlave<M> {
         Ok(())
     }
 
-    /// `fmi2SetupExperiment`: the start time, and the stop time when the importer
-    /// defines one (`stopTimeDefined`); a step that would end past it is then refused
+    /// `fmi2SetupExperiment` (FMI 3.0: the experiment of `fmi3EnterInitializationMode`):
+    /// the start time, and the stop time when the importer defines one
+    /// (`stopTimeDefined`); a step that would end past it is then refused
     /// ([`ComponentSlave::do_step`]), as FMI 2.0 and 3.0 require.
     pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> R<()> {
-        self.expect("fmi2SetupExperiment", &[Phase::Instantiated])?;
+        self.expect(self.call(Call::SetupExperiment), &[Phase::Instantiated])?;
         if !start_time.is_finite() {
-            return Err(SlaveError::error(format!("fmi2SetupExperiment: startTime = {start_time} is not finite")));
+            return Err(SlaveError::error(format!("startTime = {start_time} is not finite")));
         }
         if let Some(stop) = stop_time {
             if !(stop.is_finite() && stop >= start_time) {
-                return Err(SlaveError::error(format!(
-                    "fmi2SetupExperiment: stopTime = {stop} must be finite and not before startTime = {start_time}"
-                )));
+                return Err(SlaveError::error(format!("stopTime = {stop} must be finite and not before startTime = {start_time}")));
             }
         }
         self.start_time = start_time;
@@ -519,14 +588,14 @@ impl<M: SlaveModel> ComponentSlave<M> {
 
     /// `fmi2EnterInitializationMode`: builds the component from the settings.
     pub fn enter_initialization(&mut self) -> R<()> {
-        self.expect("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
+        self.expect(self.call(Call::EnterInitializationMode), &[Phase::Instantiated])?;
         self.phase = Phase::Initialization;
         self.ensure_built()
     }
 
     /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> R<()> {
-        self.expect("fmi2ExitInitializationMode", &[Phase::Initialization])?;
+        self.expect(self.call(Call::ExitInitializationMode), &[Phase::Initialization])?;
         self.ensure_built()?;
         let t0 = self.start_time;
         self.comp()?.initialize(t0).map_err(|e| SlaveError::error(e.to_string()))?;
@@ -537,7 +606,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> R<()> {
-        self.expect("fmi2Terminate", &[Phase::StepMode])?;
+        self.expect(self.call(Call::Terminate), &[Phase::StepMode])?;
         self.phase = Phase::Terminated;
         Ok(())
     }
@@ -554,13 +623,13 @@ impl<M: SlaveModel> ComponentSlave<M> {
         self.dirty = true;
     }
 
-    /// `fmi2SetReal` of one variable.
+    /// Sets one real variable (`fmi2SetReal`, `fmi3SetFloat64`).
     pub fn set_real(&mut self, vr: u32, value: f64) -> R<()> {
         let mut scratch = self.settings.clone();
         if self.model.real_setting(&mut scratch, vr).is_some() {
             self.settable(&self.real_name(vr))?;
             if !value.is_finite() {
-                return Err(SlaveError::error(format!("fmi2SetReal: {} = {value} is not finite", self.real_name(vr))));
+                return Err(SlaveError::error(format!("{} = {value} is not finite", self.real_name(vr))));
             }
             if let Some(slot) = self.model.real_setting(&mut self.settings, vr) {
                 *slot = value;
@@ -569,11 +638,11 @@ impl<M: SlaveModel> ComponentSlave<M> {
             return Ok(());
         }
         let Some((name, causality, _)) = self.variable(vr) else {
-            return Err(SlaveError::error(format!("fmi2SetReal: no real variable with value reference {vr}")));
+            return Err(SlaveError::error(format!("no real variable with value reference {vr}")));
         };
         match causality {
             Causality::Input => {
-                self.expect(&format!("fmi2SetReal({name})"), &[Phase::Instantiated, Phase::Initialization, Phase::StepMode])?;
+                self.expect(&format!("{}({name})", self.call(Call::SetReal)), &[Phase::Instantiated, Phase::Initialization, Phase::StepMode])?;
                 if !value.is_finite() {
                     return Err(SlaveError::error(format!("{name} = {value} is not finite")));
                 }
@@ -581,10 +650,10 @@ impl<M: SlaveModel> ComponentSlave<M> {
             Causality::Parameter => {
                 self.settable(&name)?;
                 if !value.is_finite() {
-                    return Err(SlaveError::error(format!("fmi2SetReal: {name} = {value} is not finite")));
+                    return Err(SlaveError::error(format!("{name} = {value} is not finite")));
                 }
             }
-            _ => return Err(SlaveError::error(format!("fmi2SetReal: real variable {name} cannot be set"))),
+            _ => return Err(SlaveError::error(format!("real variable {name} cannot be set"))),
         }
         if let Some(c) = self.component.as_mut() {
             if let Err(e) = c.set_real(vr, value) {
@@ -595,19 +664,19 @@ impl<M: SlaveModel> ComponentSlave<M> {
         Ok(())
     }
 
-    /// `fmi2GetReal` of one variable.
+    /// One real variable (`fmi2GetReal`, `fmi3GetFloat64`).
     pub fn get_real(&mut self, vr: u32) -> R<f64> {
         let mut scratch = self.settings.clone();
         if let Some(v) = self.model.real_setting(&mut scratch, vr) {
             return Ok(*v);
         }
         let Some((_, causality, start)) = self.variable(vr) else {
-            return Err(SlaveError::error(format!("fmi2GetReal: no real variable with value reference {vr}")));
+            return Err(SlaveError::error(format!("no real variable with value reference {vr}")));
         };
         if matches!(causality, Causality::Input | Causality::Parameter) && (self.component.is_none() || self.dirty) {
             return Ok(self.pending.get(&vr).copied().or(start).unwrap_or(0.0));
         }
-        self.expect("fmi2GetReal of a calculated variable", &[Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
+        self.expect(&format!("{} of a calculated variable", self.call(Call::GetReal)), &[Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
         self.ensure_built()?;
         let r = self.comp()?.get_real(vr);
         r.map_err(|e| self.named(e))
@@ -616,21 +685,21 @@ impl<M: SlaveModel> ComponentSlave<M> {
     /// `fmi2SetRealInputDerivatives` of one input.
     pub fn set_input_derivative(&mut self, vr: u32, order: c_int, value: f64) -> R<()> {
         if !matches!(self.variable(vr), Some((_, Causality::Input, _))) {
-            return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: {} is not an input", self.real_name(vr))));
+            return Err(SlaveError::error(format!("{} is not an input", self.real_name(vr))));
         }
         if order != 1 {
-            return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: order {order} of {} is not supported (only 1)", self.real_name(vr))));
+            return Err(SlaveError::error(format!("order {order} of {} is not supported (only 1)", self.real_name(vr))));
         }
-        self.expect("fmi2SetRealInputDerivatives", &[Phase::Initialization, Phase::StepMode])?;
+        self.expect(self.call(Call::SetRealInputDerivatives), &[Phase::Initialization, Phase::StepMode])?;
         if !value.is_finite() {
-            return Err(SlaveError::error(format!("fmi2SetRealInputDerivatives: the derivative of {} = {value} is not finite", self.real_name(vr))));
+            return Err(SlaveError::error(format!("the derivative of {} = {value} is not finite", self.real_name(vr))));
         }
         self.ensure_built()?;
         let r = self.comp()?.set_real_input_derivative(vr, value);
         r.map_err(|e| self.named(e))
     }
 
-    /// `fmi2SetInteger` of one variable.
+    /// Sets one integer variable (`fmi2SetInteger`; FMI 3.0: `fmi3SetInt64` of an enumeration).
     pub fn set_integer(&mut self, vr: u32, value: i32) -> R<()> {
         let mut s = self.settings.clone();
         self.model.get_integer(&s, vr)?;
@@ -641,12 +710,12 @@ impl<M: SlaveModel> ComponentSlave<M> {
         Ok(())
     }
 
-    /// `fmi2GetInteger` of one variable.
+    /// One integer variable (`fmi2GetInteger`; FMI 3.0: `fmi3GetInt64` of an enumeration).
     pub fn get_integer(&self, vr: u32) -> R<i32> {
         self.model.get_integer(&self.settings, vr)
     }
 
-    /// `fmi2SetString` of one variable.
+    /// Sets one string variable (`fmi2SetString`, `fmi3SetString`).
     pub fn set_string(&mut self, vr: u32, value: &str) -> R<()> {
         let mut s = self.settings.clone();
         self.model.get_string(&s, vr)?;
@@ -657,7 +726,8 @@ impl<M: SlaveModel> ComponentSlave<M> {
         Ok(())
     }
 
-    /// `fmi2GetString` of several variables: the pointers stay valid until the next call.
+    /// Several string variables (`fmi2GetString`, `fmi3GetString`): the pointers stay
+    /// valid until the next call.
     pub fn get_strings(&mut self, vrs: &[u32]) -> R<Vec<*const std::ffi::c_char>> {
         self.strings.clear();
         for &vr in vrs {
@@ -669,9 +739,9 @@ impl<M: SlaveModel> ComponentSlave<M> {
 
     /// `fmi2DoStep`.
     pub fn do_step(&mut self, t: f64, h: f64) -> R<()> {
-        self.expect("fmi2DoStep", &[Phase::StepMode])?;
+        self.expect(self.call(Call::DoStep), &[Phase::StepMode])?;
         if !(h > 0.0 && h.is_finite() && t.is_finite()) {
-            return Err(SlaveError::error(format!("fmi2DoStep: communicationStepSize = {h} at t = {t} must be positive and finite")));
+            return Err(SlaveError::error(format!("communicationStepSize = {h} at t = {t} must be positive and finite")));
         }
         if let Some(stop) = self.stop_time {
             // A master's t + h drifts by a few ulps from the stop time it aims at: a
@@ -679,8 +749,9 @@ impl<M: SlaveModel> ComponentSlave<M> {
             // is at the stop time, not past it.
             if t + h - stop > 1e-9 * stop.abs().max(h) {
                 return Err(SlaveError::error(format!(
-                    "fmi2DoStep: the step from t = {t} by {h} ends at {} s, past the stopTime = {stop} s defined in fmi2SetupExperiment; the step was not taken",
-                    t + h
+                    "the step from t = {t} by {h} ends at {} s, past the stopTime = {stop} s defined in {}; the step was not taken",
+                    t + h,
+                    self.call(Call::SetupExperiment)
                 )));
             }
         }
@@ -712,7 +783,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
 
     /// `fmi2GetFMUstate`: a complete copy of the instance's state.
     pub fn get_state(&mut self) -> R<FmuState<M::Settings>> {
-        self.expect("fmi2GetFMUstate", &[Phase::Instantiated, Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
+        self.expect(self.call(Call::GetFmuState), &[Phase::Instantiated, Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
         let component = match self.component.as_mut() {
             Some(c) if !self.dirty => Some(c.save_state().map_err(|e| SlaveError::error(e.to_string()))?),
             _ => None,
@@ -732,7 +803,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
     /// built from other settings or another start; otherwise its state is restored in
     /// place, which is what makes repeated rollbacks of an expensive component cheap.
     pub fn set_state(&mut self, s: &FmuState<M::Settings>) -> R<()> {
-        self.expect("fmi2SetFMUstate", &[Phase::Instantiated, Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
+        self.expect(self.call(Call::SetFmuState), &[Phase::Instantiated, Phase::Initialization, Phase::StepMode, Phase::Terminated])?;
         let reuse = self.component.is_some()
             && !self.dirty
             && self.settings == s.settings
@@ -782,7 +853,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
             pending: s.pending.iter().map(|(&k, &v)| (k, v)).collect(),
             component,
         };
-        let mut bytes = postcard::to_stdvec(&w).map_err(|e| SlaveError::error(format!("fmi2SerializeFMUstate: {e}")))?;
+        let mut bytes = postcard::to_stdvec(&w).map_err(|e| SlaveError::error(format!("the state cannot be serialised: {e}")))?;
         let sum = state_checksum(&bytes);
         bytes.extend_from_slice(&sum.to_le_bytes());
         Ok(bytes)
@@ -790,7 +861,8 @@ impl<M: SlaveModel> ComponentSlave<M> {
 
     /// `fmi2DeSerializeFMUstate`: a saved state from bytes made by [`ComponentSlave::serialize`].
     pub fn deserialize(&mut self, bytes: &[u8]) -> R<FmuState<M::Settings>> {
-        let bad = |m: &str| SlaveError::error(format!("fmi2DeSerializeFMUstate: {m}"));
+        let bad = |m: &str| SlaveError::error(m);
+        let serialize = self.call(Call::SerializeFmuState);
         if bytes.len() >= 8 && bytes[..8] == STATE_MAGIC_V1 {
             return Err(bad("the state has the format of an older build of this FMU (header SLOSHFS1, without checksum), which this build does not read"));
         }
@@ -805,7 +877,7 @@ impl<M: SlaveModel> ComponentSlave<M> {
         let computed = state_checksum(body);
         if stored != computed {
             return Err(bad(&format!(
-                "the state's checksum does not match its {} bytes (stored {stored:016x}, computed {computed:016x}): the bytes were changed or cut after fmi2SerializeFMUstate wrote them; the state was refused",
+                "the state's checksum does not match its {} bytes (stored {stored:016x}, computed {computed:016x}): the bytes were changed or cut after {serialize} wrote them; the state was refused",
                 bytes.len()
             )));
         }

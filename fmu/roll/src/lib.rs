@@ -13,9 +13,11 @@
 #![deny(missing_docs)]
 #![allow(clippy::missing_safety_doc)]
 
-pub mod export;
-pub mod interface;
 pub mod slave;
+
+/// The FMU's interface and exporter, from the crate that the `slosh` program links
+/// without this library's FMI symbols.
+pub use slosh_roll_interface::{export, interface};
 
 slosh_fmu::export_fmi!(slave::RollModel);
 
@@ -122,6 +124,79 @@ mod tests {
             assert_eq!(fmi3GetString(c, file.as_ptr(), 1, p.as_mut_ptr(), 1), 0);
             assert_eq!(fmi3GetString(c, file.as_ptr(), 1, p.as_mut_ptr(), 2), e);
             assert_eq!(fmi3SetString(c, file.as_ptr(), 1, p.as_ptr(), 0), e);
+            fmi3FreeInstance(c);
+        }
+    }
+
+    static LOG3: Mutex<Vec<(c_int, String)>> = Mutex::new(Vec::new());
+
+    unsafe extern "C" fn sink3(_env: *mut c_void, status: c_int, _cat: FmiString, msg: FmiString) {
+        let m = unsafe { std::ffi::CStr::from_ptr(msg) }.to_string_lossy().into_owned();
+        LOG3.lock().unwrap().push((status, m));
+    }
+
+    /// FMI 3.0 is its own layer: its instances are not FMI 2.0's (and the other way
+    /// round), its messages name FMI 3.0's functions, its statuses are `fmi3Status`.
+    #[test]
+    fn fmi3_is_its_own_layer() {
+        let token = std::ffi::CString::new(roll::GUID).unwrap();
+        let (ok, error) = (slosh_fmu::fmi3::Status::Ok as c_int, slosh_fmu::fmi3::Status::Error as c_int);
+        unsafe {
+            let inst = |name: &std::ffi::CStr, event_mode: bool| {
+                fmi3InstantiateCoSimulation(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    std::ptr::null(),
+                    false,
+                    false,
+                    event_mode,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    std::ptr::null_mut(),
+                    Some(sink3),
+                    std::ptr::null(),
+                )
+            };
+            assert!(inst(c"  ", false).is_null(), "a blank instance name");
+            assert!(inst(c"x", true).is_null(), "event mode");
+            let c = inst(c"x", false);
+            assert!(!c.is_null());
+            // An FMI 3.0 instance is not an FMI 2.0 one, nor the other way round.
+            assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 1), Status::Error as c_int);
+            fmi2FreeInstance(c);
+            let c2 = fmi2Instantiate(c"y".as_ptr(), 1, token.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0);
+            assert!(!c2.is_null());
+            assert_eq!(fmi3Terminate(c2), error);
+            fmi3FreeInstance(c2);
+            assert_eq!(fmi2Terminate(c2), Status::Error as c_int, "fmi3FreeInstance left the FMI 2.0 instance alone");
+            fmi2FreeInstance(c2);
+            // The FMI 3.0 instance survived fmi2FreeInstance.
+            assert_eq!(fmi3SetInt64(c, [VR3_MASS_MOTION].as_ptr(), 1, [3i64].as_ptr(), 1), ok);
+            assert_eq!(fmi3EnterInitializationMode(c, false, 0.0, 0.0, true, 0.002), ok);
+            assert_eq!(fmi3ExitInitializationMode(c), ok);
+            let (mut ev, mut term, mut early, mut last) = (true, true, true, -1.0);
+            assert_eq!(fmi3DoStep(c, 0.0, 0.002, true, &mut ev, &mut term, &mut early, &mut last), ok);
+            assert_eq!((ev, term, early, last), (false, false, false, 0.002));
+            LOG3.lock().unwrap().clear();
+            assert_eq!(fmi3DoStep(c, 0.002, 0.002, true, &mut ev, &mut term, &mut early, &mut last), error);
+            assert_eq!(fmi3DoStep(c, 0.002, 0.002, true, std::ptr::null_mut(), &mut term, &mut early, &mut last), error);
+            assert_eq!(fmi3SetFloat64(c, [VR3_TIME].as_ptr(), 1, [1.0].as_ptr(), 1), error);
+            assert_eq!(fmi3EnterEventMode(c), error);
+            let log = LOG3.lock().unwrap().clone();
+            assert!(log.iter().all(|(s, m)| *s == error && !m.contains("fmi2")), "{log:?}");
+            assert!(log[0].1.starts_with("fmi3DoStep: ") && log[0].1.contains("past the stopTime = 0.002 s defined in fmi3EnterInitializationMode"), "{log:?}");
+            assert!(log[1].1.contains("eventHandlingNeeded"), "{log:?}");
+            assert!(log[2].1.starts_with("fmi3SetFloat64: ") && log[2].1.contains("time cannot be set"), "{log:?}");
+            assert!(log[3].1.starts_with("fmi3EnterEventMode: "), "{log:?}");
+            let mut st: *mut c_void = std::ptr::null_mut();
+            assert_eq!(fmi3GetFMUState(c, &mut st), ok);
+            let freed = st;
+            assert_eq!(fmi3FreeFMUState(c, &mut st), ok);
+            LOG3.lock().unwrap().clear();
+            assert_eq!(fmi3SetFMUState(c, freed), error);
+            let log = LOG3.lock().unwrap().clone();
+            assert!(log.iter().any(|(_, m)| m.contains("FMUState is not a live state") && m.contains("fmi3GetFMUState")), "{log:?}");
             fmi3FreeInstance(c);
         }
     }

@@ -15,71 +15,21 @@ use std::sync::Arc;
 use slosh_coupler::Causality;
 use slosh_structure::{MassMotion, RollParams, Sinusoid, SphericRoll, Still, StructureComponent, TableColumns, Tabulated};
 
-use crate::interface::{self as roll, Law, REAL_SETTINGS, VR3_MASS_MOTION, VR3_MASS_MOTION_FILE, VR3_TIME};
+use crate::interface::{self as roll, Law, VR3_MASS_MOTION, VR3_MASS_MOTION_FILE, VR3_TIME};
 
-pub use slosh_fmu::slave::{c_str, fmi3_names, resource_dir, Category, ComponentSlave, Fmi3LogMessage, FmuState, Logger, Phase, SlaveError, SlaveModel, R};
+pub use slosh_fmu::slave::{c_str, resource_dir, Category, ComponentSlave, Fmi3LogMessage, FmuState, Logger, Phase, SlaveError, SlaveModel, R};
 
 /// One instance of the roll FMU.
 pub type RollSlave = ComponentSlave<RollModel>;
 
-/// The FMU's settings: the model parameters plus the law, initial state and sub-step.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Settings {
-    /// The model parameters.
-    pub params: RollParams,
-    /// Largest RK4 sub-step \[s\].
-    pub max_substep: f64,
-    /// Initial roll angle \[rad\].
-    pub phi_start: f64,
-    /// Initial roll rate [rad/s].
-    pub phi_dot_start: f64,
-    /// Sinusoid amplitude \[m\].
-    pub amplitude: f64,
-    /// Sinusoid period \[s\].
-    pub period: f64,
-    /// Sinusoid phase \[deg\].
-    pub phase_deg: f64,
-    /// Sinusoid ramp \[s\].
-    pub ramp: f64,
-    /// Position of a still mass \[m\].
-    pub xi_still: f64,
-    /// The table law's mean period \[s\] (0: as tabulated).
-    #[serde(default)]
-    pub table_period: f64,
-    /// The `mass_motion` enumeration value.
-    pub law: i32,
-    /// The table law's file.
-    pub file: String,
-}
-
-impl Default for Settings {
-    /// The start values of `modelDescription.xml`: the model's default parameters (the
-    /// component's start values) and those of [`REAL_SETTINGS`].
-    fn default() -> Self {
-        let mut s = Settings {
-            params: RollParams::default(),
-            max_substep: 0.0,
-            phi_start: 0.0,
-            phi_dot_start: 0.0,
-            amplitude: 0.0,
-            period: 0.0,
-            phase_deg: 0.0,
-            ramp: 0.0,
-            xi_still: 0.0,
-            table_period: 0.0,
-            law: Law::Table as i32,
-            file: roll::TABLE_RESOURCE.to_string(),
-        };
-        for r in &REAL_SETTINGS {
-            *(r.field)(&mut s) = r.start;
-        }
-        s
-    }
-}
+pub use crate::interface::Settings;
 
 /// A real variable of the FMU as the slave sees it: `(name, value reference,
 /// causality, start value)`.
 type RealVariable = (String, u32, Causality, Option<f64>);
+
+/// The field of one model parameter in [`RollParams`] ([`slosh_structure::RollParameter::field`]).
+type ParamField = fn(&mut RollParams) -> &mut f64;
 
 /// The roll FMU's model: its resources folder (for the table law's file) and the last
 /// table read from it.
@@ -89,7 +39,7 @@ pub struct RollModel {
     /// The FMU's real variables (read once from the interface).
     variables: Vec<RealVariable>,
     /// The component's parameters: value reference -> the field of the model's parameters.
-    params: Vec<(u32, fn(&mut RollParams) -> &mut f64)>,
+    params: Vec<(u32, ParamField)>,
 }
 
 impl RollModel {

@@ -1,6 +1,6 @@
 //! The roll FMU's interface: its variables, value references and defaults, and its
 //! `modelDescription.xml` and documentation for FMI 2.0 and 3.0, shared by the
-//! library's slave ([`crate::slave`]) and by the exporter ([`crate::export`]).
+//! library's slave (`slosh_roll_fmu::slave`) and by the exporter ([`crate::export`]).
 //!
 //! The real variables are derived from the component the FMU runs,
 //! `slosh_structure::StructureComponent<SphericRoll>` ([`component_variables`]): the
@@ -21,8 +21,6 @@ use slosh_fmu::describe::escape as esc;
 use slosh_fmu::fmi2::LOG_CATEGORIES;
 use slosh_structure::{RollParams, SphericRoll, Still, StructureComponent};
 
-use crate::slave::Settings;
-
 /// The model identifier: the library's name inside `binaries/linux64/`.
 pub const MODEL_IDENTIFIER: &str = "RollSdof";
 /// The model name.
@@ -40,6 +38,61 @@ pub const VR_FIRST_SETTING: u32 = 100;
 pub const VR_MASS_MOTION: u32 = 0;
 /// String value reference of `mass_motion_file`.
 pub const VR_MASS_MOTION_FILE: u32 = 0;
+
+/// The FMU's settings: the model parameters plus the law, initial state and sub-step.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    /// The model parameters.
+    pub params: RollParams,
+    /// Largest RK4 sub-step \[s\].
+    pub max_substep: f64,
+    /// Initial roll angle \[rad\].
+    pub phi_start: f64,
+    /// Initial roll rate [rad/s].
+    pub phi_dot_start: f64,
+    /// Sinusoid amplitude \[m\].
+    pub amplitude: f64,
+    /// Sinusoid period \[s\].
+    pub period: f64,
+    /// Sinusoid phase \[deg\].
+    pub phase_deg: f64,
+    /// Sinusoid ramp \[s\].
+    pub ramp: f64,
+    /// Position of a still mass \[m\].
+    pub xi_still: f64,
+    /// The table law's mean period \[s\] (0: as tabulated).
+    #[serde(default)]
+    pub table_period: f64,
+    /// The `mass_motion` enumeration value.
+    pub law: i32,
+    /// The table law's file.
+    pub file: String,
+}
+
+impl Default for Settings {
+    /// The start values of `modelDescription.xml`: the model's default parameters (the
+    /// component's start values) and those of [`REAL_SETTINGS`].
+    fn default() -> Self {
+        let mut s = Settings {
+            params: RollParams::default(),
+            max_substep: 0.0,
+            phi_start: 0.0,
+            phi_dot_start: 0.0,
+            amplitude: 0.0,
+            period: 0.0,
+            phase_deg: 0.0,
+            ramp: 0.0,
+            xi_still: 0.0,
+            table_period: 0.0,
+            law: Law::Table as i32,
+            file: TABLE_RESOURCE.to_string(),
+        };
+        for r in &REAL_SETTINGS {
+            *(r.field)(&mut s) = r.start;
+        }
+        s
+    }
+}
 
 /// One real setting of the FMU beside the component's parameters.
 #[derive(Clone, Copy, Debug)]
@@ -391,8 +444,8 @@ pub fn model_description_fmi3(version: &str) -> String {
     let _ = writeln!(x, r#"    </EnumerationType>"#);
     let _ = writeln!(x, "  </TypeDefinitions>");
     let _ = writeln!(x, "  <LogCategories>");
-    for (n, d) in LOG_CATEGORIES {
-        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(&d.replace("fmi2", "fmi3")));
+    for (n, d) in slosh_fmu::fmi3::LOG_CATEGORIES {
+        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(d));
     }
     let _ = writeln!(x, "  </LogCategories>");
     let _ = writeln!(x, r#"  <DefaultExperiment startTime="0" stopTime="31.5" stepSize="0.001"/>"#);
