@@ -70,8 +70,13 @@ const UNITS: [(&str, [i32; 4]); 13] = [
     ("s", [0, 0, 1, 0]),
 ];
 
-fn esc(s: &str) -> String {
+/// `s` escaped for an XML attribute or text (`&`, `<`, `>`, `'`, `"`).
+pub fn escape(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
+}
+
+fn esc(s: &str) -> String {
+    escape(s)
 }
 
 /// Whether `unit` is declared in the FMU's `UnitDefinitions` (other units are left out
@@ -201,8 +206,8 @@ pub fn model_description_fmi3(d: &Description, version: &str) -> String {
     with_time.push(RealVariable { name: "time".into(), value_ref: VR3_TIME, causality: "independent", unit: "s".into(), start: None, description: String::new() });
     write_units(&mut x, &with_time);
     let _ = writeln!(x, "  <LogCategories>");
-    for (n, desc) in LOG_CATEGORIES {
-        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(&desc.replace("fmi2", "fmi3")));
+    for (n, desc) in crate::fmi3::LOG_CATEGORIES {
+        let _ = writeln!(x, r#"    <Category name="{n}" description="{}"/>"#, esc(desc));
     }
     let _ = writeln!(x, "  </LogCategories>");
     let (start, stop, step) = d.default_experiment;
