@@ -9,7 +9,7 @@ use crate::record::Column;
 use crate::case::Case;
 use crate::plot;
 use crate::reference::RollHistory;
-use crate::run;
+use crate::run::{self, PhaseLags, Status, Summary};
 
 /// The damping indicators stated by the benchmark document (fraction), by condition.
 pub fn document_indicator(condition: &str) -> Option<f64> {
@@ -57,9 +57,8 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         let applicable = applicable_overrides(&c.case, overrides)?;
         let case = Case::load_with(&c.case, &applicable)?;
         let dir = out.join(&c.label);
-        let previous = if resume { std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) } else { None };
-        let status = previous.as_ref().and_then(|s| s["status"].as_str().map(str::to_string)).unwrap_or_default();
-        let r = if status == "completed" && previous.as_ref().is_some_and(|s| s["case"] == case.name) {
+        let previous = if resume { Summary::in_folder(&dir) } else { None };
+        let r = if previous.as_ref().is_some_and(|s| s.status == Status::Completed && s.case == case.name) {
             eprintln!("benchmark: {} already completed in `{}`", c.label, dir.display());
             run::RunResult { summary: previous.expect("read above"), out: dir.clone(), interrupted: false, record: None, coupling: None, failure: None }
         } else if resume && dir.join("checkpoint").join("master.json").is_file() {
@@ -91,16 +90,17 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         let mut row = serde_json::json!({
             "condition": label,
             "case": case.name,
-            "max_abs_phi_deg": s["max_abs_phi_deg"],
-            "wall_time_s": s["wall_time_s"],
-            "cpu_time_s": s["cpu_time_s"],
-            "peak_memory_mb": s["peak_memory_mb"],
-            "particles": s.get("fluid").and_then(|f| f.get("particles")).cloned().unwrap_or(serde_json::Value::Null),
+            "max_abs_phi_deg": s.max_abs_phi_deg,
+            "wall_time_s": s.wall_time_s,
+            "cpu_time_s": s.cpu_time_s,
+            "peak_memory_mb": s.peak_memory_mb,
+            "particles": s.fluid.clone().flatten().map(|f| f.particles),
         });
         if let (Some(e), true) = (&empty, label != "empty") {
             let mut ind = serde_json::Map::new();
             for w in WINDOWS {
-                let v = match (s["max_abs_phi_deg"][w].as_f64(), e["max_abs_phi_deg"][w].as_f64()) {
+                let max = |s: &Summary| s.max_abs_phi_deg.as_ref().and_then(|m| m.get(w));
+                let v = match (max(s), max(e)) {
                     (Some(a), Some(b)) if b > 0.0 => serde_json::json!(1.0 - a / b),
                     _ => serde_json::Value::Null,
                 };
@@ -111,8 +111,8 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
         if let Some(d) = document_indicator(label) {
             row["document_indicator"] = serde_json::json!(d);
         }
-        if let Some(r) = s.get("reference") {
-            row["reference"] = r.clone();
+        if let Some(r) = &s.reference {
+            row["reference"] = serde_json::to_value(r)?;
         }
         // Against the case's measured roll: the RMS over 0-30 s only where the record
         // covers it (oil's and glycerin's end at 16 s), and the phase lags (the run's own
@@ -122,15 +122,15 @@ pub fn run_benchmark(conditions: &[Condition], overrides: &[String], out: &Path,
             if !h.covers(30.0) {
                 row["reference"]["rms_error_deg_0_30"] = serde_json::Value::Null;
             }
-            let lags = match s["reference"].get("phase_lag_s") {
-                Some(l) if l.is_object() => l.clone(),
-                _ => {
+            let lags = match s.reference.as_ref().and_then(|r| r.phase_lag_s.clone()) {
+                Some(l) => l,
+                None => {
                     let ts = &results.iter().find(|r| &r.0 == label).expect("this row's run").3;
                     let deg: Vec<f64> = ts[1].iter().map(|p| p.to_degrees()).collect();
-                    crate::reference::phase_lags_json(&ts[0], &deg, &h)
+                    PhaseLags::from_windows(crate::reference::phase_lags(&ts[0], &deg, &h))
                 }
             };
-            row["phase_lag_s"] = lags;
+            row["phase_lag_s"] = serde_json::to_value(lags)?;
         }
         rows.push(row);
     }

@@ -414,7 +414,7 @@ fn real_main() -> Result<bool> {
             println!("{}", serde_json::to_string_pretty(&r.summary)?);
             println!("outputs in {}", r.out.display());
             if r.interrupted {
-                eprintln!("interrupted at t = {} s; continue with `slosh run --resume {}`", num::fmt(r.summary["end_time_s"].as_f64().unwrap_or(f64::NAN)), r.out.display());
+                eprintln!("interrupted at t = {} s; continue with `slosh run --resume {}`", num::fmt(r.summary.end_time_s), r.out.display());
             }
             Ok(!r.interrupted)
         }

@@ -102,17 +102,13 @@ pub fn phase_lag(run: &[f64], run_end: f64, measured: &[f64], measured_end: f64,
     (n > 0).then(|| sum / n as f64)
 }
 
-/// The phase lags of a run against a measured roll over [`LAG_WINDOWS`], as JSON
-/// (`{"0-10": s, "10-20": s, "20-30": s}`, null where either history ends first).
-pub fn phase_lags_json(run_t: &[f64], run_phi_deg: &[f64], measured: &RollHistory) -> serde_json::Value {
+/// The phase lags of a run against a measured roll over [`LAG_WINDOWS`], in order [s]
+/// (`None` where either history ends first).
+pub fn phase_lags(run_t: &[f64], run_phi_deg: &[f64], measured: &RollHistory) -> [Option<f64>; 3] {
     let run = upcrossings(run_t, run_phi_deg);
     let meas = measured.upcrossings();
     let (re, me) = (run_t.last().copied().unwrap_or(f64::NEG_INFINITY), measured.t.last().copied().unwrap_or(f64::NEG_INFINITY));
-    let mut o = serde_json::Map::new();
-    for (a, b) in LAG_WINDOWS {
-        o.insert(format!("{a:.0}-{b:.0}"), serde_json::json!(phase_lag(&run, re, &meas, me, a, b)));
-    }
-    serde_json::Value::Object(o)
+    LAG_WINDOWS.map(|(a, b)| phase_lag(&run, re, &meas, me, a, b))
 }
 
 #[cfg(test)]
@@ -164,11 +160,5 @@ impl WindowMaxima {
             self.w30 = self.w30.max(a);
         }
         self.all = self.all.max(a);
-    }
-
-    /// As JSON, with null for a window the run did not reach to its end.
-    pub fn to_json(&self, end: f64) -> serde_json::Value {
-        let w = |v: f64, len: f64| if end + 1e-9 >= len { serde_json::json!(v) } else { serde_json::Value::Null };
-        serde_json::json!({ "0-20": w(self.w20, 20.0), "0-30": w(self.w30, 30.0), "all": self.all })
     }
 }

@@ -11,7 +11,7 @@ use crate::record::Column;
 use crate::case::Case;
 use crate::plot;
 use crate::reference::RollHistory;
-use crate::run;
+use crate::run::{self, Summary};
 
 /// One point of a sweep: its value and what its run gave.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -142,23 +142,20 @@ pub fn cases(case_file: &Path, overrides: &[String], param: &str, values: &[Stri
         .collect()
 }
 
-fn f(v: &serde_json::Value) -> Option<f64> {
-    v.as_f64()
-}
-
-fn point_from_summary(value: &str, dir: &Path, s: &serde_json::Value, error: Option<String>) -> Point {
-    let m = &s["max_abs_phi_deg"];
+/// A point from its run's summary (none: the run left none).
+fn point_from_summary(value: &str, dir: &Path, s: Option<&Summary>, error: Option<String>) -> Point {
+    let m = s.and_then(|s| s.max_abs_phi_deg.clone()).unwrap_or_default();
     Point {
         value: value.to_string(),
         dir: dir.to_path_buf(),
-        status: if error.is_some() { "failed".into() } else { s["status"].as_str().unwrap_or("completed").to_string() },
-        max_abs_phi_deg: [f(&m["0-20"]), f(&m["0-30"]), f(&m["all"])],
-        rms_vs_measured_deg: f(&s["reference"]["rms_error_deg"]["value"]),
-        mean_iterations: f(&s["coupling"]["mean_iterations"]),
-        interface_work_difference_j: f(&s["interface_work_j"]["difference"]),
-        particles: s["fluid"]["particles"].as_u64(),
-        end_time_s: f(&s["end_time_s"]),
-        wall_time_s: f(&s["wall_time_s"]),
+        status: if error.is_some() { "failed".into() } else { s.map_or("completed", |s| s.status.as_str()).to_string() },
+        max_abs_phi_deg: [m.w0_20, m.w0_30, m.all],
+        rms_vs_measured_deg: s.and_then(|s| s.reference.as_ref()).and_then(|r| r.rms_error_deg.value),
+        mean_iterations: s.and_then(|s| s.coupling.as_ref()).map(|c| c.mean_iterations).filter(|x| x.is_finite()),
+        interface_work_difference_j: s.and_then(|s| s.interface_work_j.as_ref()).and_then(|w| w.difference),
+        particles: s.and_then(|s| s.fluid.clone().flatten()).map(|f| f.particles),
+        end_time_s: s.map(|s| s.end_time_s).filter(|x| x.is_finite()),
+        wall_time_s: s.map(|s| s.wall_time_s).filter(|x| x.is_finite()),
         error,
     }
 }
@@ -184,17 +181,14 @@ pub fn sweep(cases: &[Case], param: &str, values: &[String], out: &Path, progres
                 if let Some(msg) = &error {
                     eprintln!("sweep: {param} = {value} failed: {msg}");
                 }
-                (point_from_summary(value, &dir, &r.summary, error), r.record)
+                (point_from_summary(value, &dir, Some(&r.summary), error), r.record)
             }
             Err(e) => {
                 let msg = format!("{e:#}");
                 eprintln!("sweep: {param} = {value} failed: {msg}");
                 // One that fails before (or at) its start may have written its summary.
-                let s = std::fs::read_to_string(dir.join("summary.json"))
-                    .ok()
-                    .and_then(|t| serde_json::from_str(&t).ok())
-                    .unwrap_or(serde_json::Value::Null);
-                (point_from_summary(value, &dir, &s, Some(msg)), None)
+                let s = Summary::in_folder(&dir);
+                (point_from_summary(value, &dir, s.as_ref(), Some(msg)), None)
             }
         };
         if let Some(rec) = record {

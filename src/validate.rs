@@ -19,6 +19,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::record::Column;
+use crate::run::{Status, Summary};
 use crate::identify;
 use crate::vv::{self, Level};
 
@@ -162,7 +163,7 @@ pub struct StoredSample {
     pub figures: StoredFigures,
     /// The run's `summary.json`, when it was kept.
     #[serde(default)]
-    pub summary: Option<serde_json::Value>,
+    pub summary: Option<Summary>,
     /// The roll at a few early times, when kept.
     #[serde(default)]
     pub fingerprint: Option<Fingerprint>,
@@ -712,10 +713,7 @@ fn write_plan(plan: &Plan, out: &Path) -> Result<()> {
 /// A sample already run for exactly this spec (its `sample.json` and a completed summary).
 fn already_done(smp: &Sample, dir: &Path) -> bool {
     let same = std::fs::read_to_string(dir.join("sample.json")).ok().and_then(|t| serde_json::from_str::<Sample>(&t).ok()).is_some_and(|s| &s == smp);
-    let done = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v["status"] == "completed");
+    let done = Summary::in_folder(dir).is_some_and(|s| s.status == Status::Completed);
     same && done
 }
 
@@ -861,13 +859,14 @@ fn outcome(smp: &Sample, out: &Path, measured: &BTreeMap<String, crate::referenc
 }
 
 fn outcome_in(smp: &Sample, dir: &Path, measured: &BTreeMap<String, crate::reference::RollHistory>) -> Outcome {
-    let summary = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    let summary = Summary::in_folder(dir);
     let mut o = Outcome { id: smp.id.clone(), status: "not_run".into(), max_deg: [None, None], rms_deg: [None, None], lag_s: [None; 3], wall_s: None, error: None };
     match summary {
-        Some(s) if s["status"] == "completed" => {
+        Some(s) if s.status == Status::Completed => {
             o.status = "completed".into();
-            o.max_deg = [s["max_abs_phi_deg"]["0-20"].as_f64(), s["max_abs_phi_deg"]["0-30"].as_f64()];
-            o.wall_s = s["wall_time_s"].as_f64();
+            let m = s.max_abs_phi_deg.unwrap_or_default();
+            o.max_deg = [m.w0_20, m.w0_30];
+            o.wall_s = Some(s.wall_time_s);
             let c = crate::record::read_columns(&dir.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()]).ok();
             if let (Some(c), Some(m)) = (&c, measured.get(&smp.liquid)) {
                 let deg: Vec<f64> = c[1].iter().map(|p| p.to_degrees()).collect();
@@ -899,7 +898,7 @@ fn outcome_in(smp: &Sample, dir: &Path, measured: &BTreeMap<String, crate::refer
         }
         Some(s) => {
             o.status = "failed".into();
-            o.error = Some(format!("run status `{}`", s["status"].as_str().unwrap_or("?")));
+            o.error = Some(format!("run status `{}`", s.status));
         }
         None if dir.join("run.log").is_file() => {
             o.status = "failed".into();
@@ -1501,7 +1500,7 @@ pub fn store_samples(dir: &Path, cases: &Path, source: &str) -> Result<Vec<Strin
     for smp in plan.samples.iter().filter(|s| s.model.starts_with("sph")) {
         let sd = sample_dir(dir, &smp.id);
         let Some((figures, _)) = figures_of_run(&sd, &smp.liquid, &rolls) else { continue };
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(sd.join("summary.json"))?)?;
+        let summary = Summary::read(&sd.join("summary.json"))?;
         let c = crate::record::read_columns(&sd.join("timeseries.csv"), &[Column::Time.name(), Column::Phi.name()])?;
         let mut fp = Fingerprint { t_s: vec![], phi_rad: vec![] };
         for t in FINGERPRINT_TIMES {

@@ -15,7 +15,7 @@ fn a_static_tilt_run_in_the_library_gives_the_exact_moment() {
     let case = Case::load_with(&root().join("cases/verify/static_tilt_5deg_sw.json"), &[]).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let r = slosh::run::run(&case, dir.path(), false).unwrap();
-    assert_eq!(r.summary["status"], "completed");
+    assert_eq!(r.summary.status, slosh::run::Status::Completed);
     let c = r.record.expect("run::run keeps the record").columns(&["t_s", "q_fluid_nm"]).unwrap();
     let exact = slosh_reference::tank::TiltedTank::spheric9_water().moment_wet(5f64.to_radians()).unwrap();
     assert!((exact - 1.369).abs() < 5e-4, "{exact}");
@@ -37,10 +37,10 @@ fn the_library_and_the_program_give_the_same_water_run() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (a, b) = (std::fs::read(lib.join("timeseries.csv")).unwrap(), std::fs::read(cli.join("timeseries.csv")).unwrap());
     assert!(a == b, "the library's and the program's timeseries.csv differ");
-    let s = json(&cli.join("summary.json"));
-    assert_eq!(r.summary["max_abs_phi_deg"], s["max_abs_phi_deg"]);
-    assert_eq!(r.summary["reference"], s["reference"]);
-    assert!(s["max_abs_phi_deg"]["all"].as_f64().unwrap() > 1.0);
+    let s = slosh::run::Summary::read(&cli.join("summary.json")).unwrap();
+    assert_eq!(r.summary.max_abs_phi_deg, s.max_abs_phi_deg);
+    assert_eq!(r.summary.reference, s.reference);
+    assert!(s.max_abs_phi_deg.and_then(|m| m.all).unwrap() > 1.0);
 }
 
 /// The in-memory record is the CSV file read back, value for value (every column, every

@@ -453,7 +453,7 @@ fn stored_samples_are_data_and_the_cheapest_reruns_to_its_stored_numbers() {
             if let Some(sum) = &s.summary {
                 // The figures are the run's own.
                 for (w, f) in [("0-20", s.figures.max_0_20), ("0-30", s.figures.max_0_30)] {
-                    assert_eq!(sum["max_abs_phi_deg"][w].as_f64(), f, "{}: {w}", s.id);
+                    assert_eq!(sum.max_abs_phi_deg.as_ref().and_then(|m| m.get(w)), f, "{}: {w}", s.id);
                 }
             }
             if s.fingerprint.is_some() {
@@ -463,7 +463,7 @@ fn stored_samples_are_data_and_the_cheapest_reruns_to_its_stored_numbers() {
     }
     // The cheapest stored run with a fingerprint (fewest fluid particles), re-run for its
     // first seconds: the solver must still give its numbers, or its figures are stale.
-    let particles = |s: &slosh::validate::StoredSample| s.summary.as_ref().and_then(|v| v["fluid"]["particles"].as_u64().or(v["fluid"]["fluid_particles"].as_u64())).unwrap_or(u64::MAX);
+    let particles = |s: &slosh::validate::StoredSample| s.summary.as_ref().and_then(|v| v.fluid.clone().flatten()).map_or(u64::MAX, |f| f.particles);
     let s = with_print.iter().min_by_key(|s| particles(s)).expect("a stored sample with a fingerprint");
     let fp = s.fingerprint.as_ref().unwrap();
     let tmp = tempfile::tempdir().unwrap();

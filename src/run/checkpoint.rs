@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use slosh_coupler::{Checkpoint, CoSimulation, MasterState};
 
 use super::observers::CsvFile;
-use super::{execute, RunOptions, RunResult, Tally, CHECKPOINT_DIR};
+use super::{execute, RunOptions, RunResult, Summary, Tally, CHECKPOINT_DIR};
 use crate::case::Case;
 
 /// What a checkpoint holds besides the components' bytes (in `<component>.state`).
@@ -41,13 +41,14 @@ struct CheckpointFile {
     resume_changes: Vec<ResumeChange>,
 }
 
-/// A setting changed on `slosh run --resume DIR --set KEY=VALUE`.
-#[derive(Serialize, Deserialize, Clone, Debug)]
-pub(super) struct ResumeChange {
+/// A setting changed on `slosh run --resume DIR --set KEY=VALUE` (in the checkpoint and
+/// [`Summary::resume_changes`]).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ResumeChange {
     /// The simulated time the run resumed at [s].
-    pub(super) at_s: f64,
+    pub at_s: f64,
     /// The `KEY=VALUE` given.
-    pub(super) set: String,
+    pub set: String,
 }
 
 /// The case keys `--set` may change on resume: they change neither the state a
@@ -142,7 +143,7 @@ fn verify_checkpoint_files(out: &Path, cp: &CheckpointFile) -> Result<()> {
     }
     let summary = out.join("summary.json");
     if let Ok(text) = std::fs::read_to_string(&summary) {
-        let id = serde_json::from_str::<serde_json::Value>(&text).ok().and_then(|v| v["run_id"].as_str().map(str::to_string));
+        let id = serde_json::from_str::<Summary>(&text).ok().map(|s| s.run_id).filter(|id| !id.is_empty());
         if let Some(id) = id {
             if id != cp.run_id {
                 bail!("`{}` is from run {id}, the checkpoint from run {}: {why}", summary.display(), cp.run_id);

@@ -22,11 +22,14 @@ mod observers;
 mod summary;
 
 pub use checkpoint::{resume, RESUME_SETTABLE};
+pub use checkpoint::ResumeChange;
 pub use observers::{Finish, Observer, Step, WholeLines};
+pub use summary::{CheckpointNote, CouplingSummary, InterfaceWork, Particles, PhaseLags, ReferenceSummary, RmsError, Status, Summary, WindowedMax};
 
 use checkpoint::{new_run_id, Checkpoints, RecorderState, Restart};
 use observers::{CouplingCsv, CsvFile, MomentPlot, Observers, Progress, Recording, RollPlot, SettlingShown, SummaryFile, TimeseriesCsv};
 use summary::{summary_of, write_summary};
+
 
 /// The columns of `timeseries.csv`, in order: the names of [`Column::ALL`].
 pub const COLUMNS: [&str; Column::ALL.len()] = {
@@ -59,7 +62,7 @@ pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 #[derive(Debug)]
 pub struct RunResult {
     /// The summary.
-    pub summary: serde_json::Value,
+    pub summary: Summary,
     /// The output folder (empty for a run in memory, [`run_embedded`] without one).
     pub out: PathBuf,
     /// The run was stopped by SIGINT or SIGTERM.
@@ -140,10 +143,7 @@ fn claim_folder(out: &Path, overwrite: bool) -> Result<()> {
     // What a run that failed before its first step leaves (its summary alone) is
     // replaced without asking: there is nothing of it to keep.
     let failed_at_start = found == ["summary.json"]
-        && std::fs::read_to_string(out.join("summary.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .is_some_and(|v| v["status"] == "failed" && v["steps"] == 0);
+        && Summary::in_folder(out).is_some_and(|s| s.status == Status::Failed && s.steps == 0);
     if !found.is_empty() {
         if !overwrite && !failed_at_start {
             bail!(
@@ -403,16 +403,7 @@ fn start(case: &Case, out: Option<&Path>, run_id: &str, wall: Instant, slots: bu
         Ok((sim, reference))
     })();
     started.or_else(|e| {
-        let summary = serde_json::json!({
-            "case": case.name,
-            "description": case.description,
-            "run_id": run_id,
-            "status": "failed",
-            "end_time_s": case.start_time,
-            "steps": 0,
-            "error": format!("{e:#}"),
-            "wall_time_s": wall.elapsed().as_secs_f64(),
-        });
+        let summary = Summary::failed_at_start(case, run_id, format!("{e:#}"), wall.elapsed().as_secs_f64());
         let Some(out) = out else { return Err(e.context("the run failed before its first step")) };
         write_summary(out, &summary)?;
         Err(e.context(format!("the run failed before its first step (summary in `{}`)", out.display())))
@@ -491,11 +482,7 @@ fn execute_in(case: &Case, out: Option<&Path>, opts: &RunOptions, restart: Optio
     // The stopped segment's own summary (written after its checkpoint) may hold a higher
     // peak than the checkpoint recorded: the resumed run's peak covers it too.
     let stopped_peak = match (&restart, out) {
-        (Some(r), Some(o)) => std::fs::read_to_string(o.join("summary.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .filter(|v| v["run_id"].as_str() == Some(r.run_id.as_str()))
-            .and_then(|v| v["peak_memory_mb"].as_f64()),
+        (Some(r), Some(o)) => Summary::in_folder(o).filter(|s| s.run_id == r.run_id).and_then(|s| s.peak_memory_mb.flatten()),
         _ => None,
     };
     prepare(case, out, opts, resuming)?;
@@ -565,9 +552,7 @@ fn execute_in(case: &Case, out: Option<&Path>, opts: &RunOptions, restart: Optio
     }
     let end = step_loop(case, opts, &mut sim, &probes, reference, &mut tally, &mut observers, &checkpoints, first_step, wall)?;
     let mut summary = summary_of(case, &mut sim, &probes, reference, &tally, &end, &run_id, resuming.then_some(first_step - 1), wall);
-    if !checkpoints.resume_changes.is_empty() {
-        summary["resume_changes"] = serde_json::json!(checkpoints.resume_changes);
-    }
+    summary.resume_changes = checkpoints.resume_changes.clone();
     observers.on_finish(&Finish { summary: &summary, t: &tally.t_hist, phi_deg: &tally.phi_hist, reference })?;
     drop(observers);
     let failure = match out {

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::checkpoint::prefix_hash;
 use super::summary::write_summary;
-use super::COLUMNS;
+use super::{Summary, COLUMNS};
 use crate::case::Case;
 use crate::moment_plot;
 use crate::plot;
@@ -117,7 +117,7 @@ pub struct Step<'a> {
 #[derive(Debug)]
 pub struct Finish<'a> {
     /// The summary (as written to `summary.json`).
-    pub summary: &'a serde_json::Value,
+    pub summary: &'a Summary,
     /// Every step's time [s] since the run's start (a resumed run's whole history).
     pub t: &'a [f64],
     /// Every step's roll angle [deg], likewise.
