@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 /// The FMU libraries, embedded at build time (see src/embed_fmu_libraries.rs), so that
 /// a copied or installed `slosh` exports its FMUs with nothing beside it.
@@ -18,6 +18,73 @@ const FMU_LIBRARIES: fmu_cmd::Libraries = fmu_cmd::Libraries {
     roll: include_bytes!(concat!(env!("SLOSH_FMU_LIBRARY_DIR"), "/libslosh_roll_fmu.so")),
     liquid: include_bytes!(concat!(env!("SLOSH_FMU_LIBRARY_DIR"), "/libslosh_liquid_fmu.so")),
 };
+
+/// A benchmark the program knows (`slosh benchmark`, `validate`, `drive`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Benchmark {
+    /// SPHERIC Test 9: the rolling tank, empty and with water, oil and glycerin.
+    Spheric9,
+}
+
+impl Benchmark {
+    /// Its name on the command line (and in default folder names).
+    fn name(self) -> &'static str {
+        match self {
+            Benchmark::Spheric9 => "spheric9",
+        }
+    }
+}
+
+/// The rows `slosh bench --rows` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum BenchRows {
+    /// The liquid released from a 2 deg tilt, per resolution.
+    Released,
+    /// The swayed tank, both pair modes.
+    Driven,
+    /// Both.
+    All,
+}
+
+/// How the SPH solver evaluates its pairs (`slosh bench --pairs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Pairs {
+    /// Each particle gathers its neighbours' terms.
+    Gather,
+    /// The fluid-fluid terms once per pair.
+    #[value(name = "pairs_once")]
+    PairsOnce,
+}
+
+impl From<Pairs> for slosh_fluid::PairMode {
+    fn from(p: Pairs) -> Self {
+        match p {
+            Pairs::Gather => slosh_fluid::PairMode::Gather,
+            Pairs::PairsOnce => slosh_fluid::PairMode::PairsOnce,
+        }
+    }
+}
+
+/// How the SPH solver's gathers run (`slosh bench --lanes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Lanes {
+    /// One neighbour at a time.
+    Scalar,
+    /// Blocks of four lanes, baseline CPU.
+    Portable,
+    /// Blocks of four, AVX2 where the CPU has it.
+    Native,
+}
+
+impl From<Lanes> for slosh_fluid::Lanes {
+    fn from(l: Lanes) -> Self {
+        match l {
+            Lanes::Scalar => slosh_fluid::Lanes::Scalar,
+            Lanes::Portable => slosh_fluid::Lanes::Portable,
+            Lanes::Native => slosh_fluid::Lanes::Native,
+        }
+    }
+}
 
 #[derive(Parser)]
 #[command(name = "slosh", version, about = "Co-simulation of a rolling sloshing tank (SPHERIC Test 9)")]
@@ -156,7 +223,8 @@ enum Command {
     /// Run a whole benchmark (the empty tank and the three liquids) and tabulate it.
     Benchmark {
         /// Which benchmark: `spheric9`.
-        name: String,
+        #[arg(hide_possible_values = true)]
+        name: Benchmark,
         /// Resolution preset: a JSON file of overrides in `cases/presets/<NAME>.json`.
         #[arg(long, default_value = "default")]
         preset: String,
@@ -205,8 +273,8 @@ enum Command {
         json: Option<PathBuf>,
         /// Which rows: `released` (the liquid released from a 2 deg tilt, per
         /// resolution), `driven` (the swayed tank, both pair modes) or `all`.
-        #[arg(long, default_value = "all")]
-        rows: String,
+        #[arg(long, value_enum, default_value_t = BenchRows::All, hide_possible_values = true)]
+        rows: BenchRows,
         /// Driven rows: physical time swayed from rest before the timing [s].
         #[arg(long, default_value_t = 0.2)]
         warm_up: f64,
@@ -227,13 +295,13 @@ enum Command {
         all_walls: bool,
         /// Driven rows: only this way of evaluating the pairs, `gather` or `pairs_once`
         /// (default both).
-        #[arg(long)]
-        pairs: Option<String>,
+        #[arg(long, value_enum, hide_possible_values = true)]
+        pairs: Option<Pairs>,
         /// Driven rows: how the gathers run, a row each, comma-separated: `scalar` (one
         /// neighbour at a time), `portable` (blocks of four lanes, baseline CPU), `native`
         /// (blocks of four, AVX2 where the CPU has it); the same bits, only the speed differs.
-        #[arg(long, value_delimiter = ',', default_value = "native")]
-        lanes: Vec<String>,
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "native", hide_possible_values = true)]
+        lanes: Vec<Lanes>,
     },
     /// The liquid's moment and the roll's energy budget per time window, for the
     /// case's measured roll (moment inferred through its roll model) and for runs:
@@ -261,7 +329,8 @@ enum Command {
     /// validation.png.
     Validate {
         /// Which benchmark: `spheric9`.
-        name: String,
+        #[arg(hide_possible_values = true)]
+        name: Benchmark,
         /// Models, comma separated: linear, sw, sph, sph_nofriction, sph3d.
         #[arg(long, value_delimiter = ',', default_value = "linear,sw,sph,sph_nofriction")]
         models: Vec<String>,
@@ -289,13 +358,13 @@ enum Command {
         store: Option<String>,
         /// The SPH samples: `stored` (the figures of docs/results, the finer levels
         /// listed as jobs only) or `run` (hours on two cores).
-        #[arg(long, default_value = "stored")]
-        sph: String,
+        #[arg(long, value_enum, default_value_t = validate::SphSamples::Stored, hide_possible_values = true)]
+        sph: validate::SphSamples,
         /// The liquid samples' drive: `estimated` (each liquid at its estimated period,
         /// `slosh drive spheric9`, its uncertainty an input) or `recorded` (the mass
         /// motion as recorded, the empty run's).
-        #[arg(long, default_value = "estimated")]
-        drive: String,
+        #[arg(long, value_enum, default_value_t = validate::Drive::Estimated, hide_possible_values = true)]
+        drive: validate::Drive,
         /// Fit the fill and the rig's friction to the water record with the
         /// shallow-water model, then predict every liquid with them.
         #[arg(long)]
@@ -315,7 +384,8 @@ enum Command {
     /// from the measured roll of 0-16 s, with its uncertainty and every estimator.
     Drive {
         /// Which benchmark: `spheric9`.
-        name: String,
+        #[arg(hide_possible_values = true)]
+        name: Benchmark,
         /// Liquids, comma separated: water, oil, glycerin.
         #[arg(long, value_delimiter = ',', default_value = "water,oil,glycerin")]
         liquids: Vec<String>,
@@ -467,9 +537,6 @@ fn real_main() -> Result<bool> {
             Ok(true)
         }
         Command::Benchmark { name, preset, out, only, overrides, quiet, resume } => {
-            if name != "spheric9" {
-                anyhow::bail!("unknown benchmark `{name}` (known: spheric9)");
-            }
             let mut conditions = benchmark::spheric9_conditions(std::path::Path::new("cases"));
             if !only.is_empty() {
                 conditions.retain(|c| only.contains(&c.label));
@@ -484,36 +551,22 @@ fn real_main() -> Result<bool> {
             let preset_file = benchmark::preset_file(&preset, Some(&conditions[0].case))?;
             let mut all = benchmark::preset_overrides(&preset_file)?;
             all.extend(overrides);
-            let out = out.unwrap_or_else(|| PathBuf::from("results").join(format!("benchmark_{name}_{preset}")));
+            let out = out.unwrap_or_else(|| PathBuf::from("results").join(format!("benchmark_{}_{preset}", name.name())));
             benchmark::run_benchmark(&conditions, &all, &out, !quiet, resume)?;
             println!("outputs in {}", out.display());
             Ok(true)
         }
         Command::Bench { seconds, quick, json, dimension, shallow_water, sw_case, sw_end_time, rows, warm_up, repeats, steps, driven_dx, all_walls, pairs, lanes } => {
-            let (released, driven) = match rows.as_str() {
-                "all" => (true, true),
-                "released" => (true, false),
-                "driven" => (false, true),
-                other => anyhow::bail!("`--rows {other}`: expected released, driven or all"),
+            let (released, driven) = match rows {
+                BenchRows::All => (true, true),
+                BenchRows::Released => (true, false),
+                BenchRows::Driven => (false, true),
             };
             let (released, driven) = if shallow_water { (false, false) } else { (released, driven) };
             let rel = if released { bench::run(seconds, quick, dimension)? } else { Vec::new() };
             let drv = if driven {
-                let pair_mode = match pairs.as_deref() {
-                    None => None,
-                    Some("gather") => Some(slosh_fluid::PairMode::Gather),
-                    Some("pairs_once") => Some(slosh_fluid::PairMode::PairsOnce),
-                    Some(other) => anyhow::bail!("`--pairs {other}`: expected gather or pairs_once"),
-                };
-                let lanes = lanes
-                    .iter()
-                    .map(|l| match l.as_str() {
-                        "scalar" => Ok(slosh_fluid::Lanes::Scalar),
-                        "portable" => Ok(slosh_fluid::Lanes::Portable),
-                        "native" => Ok(slosh_fluid::Lanes::Native),
-                        other => Err(anyhow::anyhow!("`--lanes {other}`: expected scalar, portable or native (comma-separated)")),
-                    })
-                    .collect::<Result<Vec<_>>>()?;
+                let pair_mode = pairs.map(slosh_fluid::PairMode::from);
+                let lanes = lanes.into_iter().map(slosh_fluid::Lanes::from).collect();
                 let mut o = bench::DrivenOptions { warm_up, seconds, steps, repeats, dimension, pair_mode, lanes, ..Default::default() };
                 if all_walls {
                     o.wall_reach = None;
@@ -565,9 +618,6 @@ fn real_main() -> Result<bool> {
             Ok(true)
         }
         Command::Validate { name, models, liquids, jobs, write_jobs, merge, run_sample, store, sph, drive, calibrate, rig_from, out, quiet } => {
-            if name != "spheric9" {
-                anyhow::bail!("unknown benchmark `{name}` (known: spheric9)");
-            }
             if let Some(rs) = run_sample {
                 let what = validate::run_sample(std::path::Path::new(&rs[0]), &rs[1])?;
                 if !quiet {
@@ -577,7 +627,7 @@ fn real_main() -> Result<bool> {
             }
             install_interrupt_handler();
             let t0 = std::time::Instant::now();
-            let out = out.or_else(|| merge.clone()).unwrap_or_else(|| PathBuf::from("results").join(format!("validate_{name}")));
+            let out = out.or_else(|| merge.clone()).unwrap_or_else(|| PathBuf::from("results").join(format!("validate_{}", name.name())));
             // The study's folder is its alone while it runs.
             let _hold = slosh::lock::hold(&out)?;
             let s = validate::Settings {
@@ -605,10 +655,7 @@ fn real_main() -> Result<bool> {
             println!("wall time {:.1} s; outputs in {}", t0.elapsed().as_secs_f64(), out.display());
             Ok(true)
         }
-        Command::Drive { name, liquids, cases, json } => {
-            if name != "spheric9" {
-                anyhow::bail!("unknown benchmark `{name}` (known: spheric9)");
-            }
+        Command::Drive { name: Benchmark::Spheric9, liquids, cases, json } => {
             let liquids = validate::names("--liquids", &liquids, &validate::LIQUIDS)?;
             let est: Vec<_> = liquids.iter().map(|l| slosh::drive::estimate(&cases, l)).collect::<anyhow::Result<_>>()?;
             if json {

@@ -33,6 +33,56 @@ pub const LIQUIDS: [&str; 3] = ["water", "oil", "glycerin"];
 /// The models, in order.
 pub const MODELS: [&str; 5] = ["linear", "sw", "sph", "sph_nofriction", "sph3d"];
 
+/// Where the SPH samples' figures come from (`--sph`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SphSamples {
+    /// The stored runs' figures (docs/results); the finer levels listed as jobs only.
+    Stored,
+    /// Run them all (hours on two cores).
+    Run,
+}
+
+impl std::str::FromStr for SphSamples {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "stored" => Ok(SphSamples::Stored),
+            "run" => Ok(SphSamples::Run),
+            _ => bail!("--sph `{s}`: expected `stored` (take the SPH figures of docs/results) or `run`"),
+        }
+    }
+}
+
+/// The liquid samples' drive (`--drive`; its names are [`DRIVES`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Drive {
+    /// Each liquid at its estimated period (`slosh drive spheric9`), its uncertainty an input.
+    Estimated,
+    /// The mass motion as recorded (the empty run's).
+    Recorded,
+}
+
+impl Drive {
+    /// Its name, as `--drive`, `plan.json` and the stored samples' folders spell it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Drive::Estimated => "estimated",
+            Drive::Recorded => "recorded",
+        }
+    }
+}
+
+impl std::str::FromStr for Drive {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "estimated" => Ok(Drive::Estimated),
+            "recorded" => Ok(Drive::Recorded),
+            _ => bail!("--drive `{s}`: expected `estimated` (each liquid at its estimated period, `slosh drive spheric9`) or `recorded`"),
+        }
+    }
+}
+
 /// Command-line settings.
 #[derive(Clone, Debug)]
 pub struct Settings {
@@ -48,10 +98,10 @@ pub struct Settings {
     pub merge: Option<PathBuf>,
     /// Output folder.
     pub out: PathBuf,
-    /// `stored` or `run` for the SPH samples.
-    pub sph: String,
-    /// `estimated` or `recorded` ([`DRIVES`]).
-    pub drive: String,
+    /// Where the SPH samples' figures come from.
+    pub sph: SphSamples,
+    /// The liquid samples' drive.
+    pub drive: Drive,
     /// Fit the water record with the shallow-water model and predict the others.
     pub calibrate: bool,
     /// Take the rig (and the calibration) from this earlier study's `plan.json`

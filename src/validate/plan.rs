@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::identify;
 use super::data::{BenchmarkData, FILL_U_M, Stored, StoredSample};
-use super::Settings;
+use super::{Drive, Settings, SphSamples};
 
 /// Whether the 2D SPH (with the wall friction, 12 across) is spot-checked on the input of
 /// this role (the cheap models' sample with the same overrides): every input moved one
@@ -241,16 +241,10 @@ pub fn friction_factor_for(rho: f64, rho_water: f64, water_factor: f64) -> f64 {
 
 /// Plans a study: the rig from `identify`, the calibration if asked, every sample.
 pub fn plan(s: &Settings) -> Result<Plan> {
-    if !(s.sph == "stored" || s.sph == "run") {
-        bail!("--sph `{}`: expected `stored` (take the SPH figures of docs/results) or `run`", s.sph);
-    }
-    if !DRIVES.contains(&s.drive.as_str()) {
-        bail!("--drive `{}`: expected `estimated` (each liquid at its estimated period, `slosh drive spheric9`) or `recorded`", s.drive);
-    }
     let drives: Vec<crate::drive::DriveEstimate> = s.liquids.iter().map(|l| crate::drive::estimate(&s.cases, l)).collect::<Result<_>>()?;
     let drive_of = |liquid: &str| drives.iter().find(|d| d.liquid == liquid);
-    let drive_override = |liquid: &str| drive_override(&s.drive, drive_of(liquid));
-    let stored_all = StoredSample::load_all(&s.cases, &s.drive)?;
+    let drive_override = |liquid: &str| drive_override(s.drive.as_str(), drive_of(liquid));
+    let stored_all = StoredSample::load_all(&s.cases, s.drive.as_str())?;
     let data = BenchmarkData::load(&s.cases)?;
     let rho_water = data.liquid("water")?.density;
     for l in &s.liquids {
@@ -330,7 +324,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             let mut base = vec![drive_override(liquid)];
             base.extend(model_overrides(liquid, model));
             let sph = model.starts_with("sph");
-            let runs = !sph || s.sph == "run";
+            let runs = !sph || s.sph == SphSamples::Run;
             let chk = sph.then_some(1.0);
             let id = |role: &str| format!("{liquid}_{model}_{role}");
             // A stored figure is used only for the same sample: its id, case and
@@ -368,7 +362,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
                 inputs.push((tag.clone(), o.clone(), format!("empty_{tag}")));
             }
             // The drive period moved by its uncertainty (the estimated drive only).
-            if let (Some(d), "estimated") = (drive_of(liquid), s.drive.as_str()) {
+            if let (Some(d), Drive::Estimated) = (drive_of(liquid), s.drive) {
                 for (sign, tag) in [(1.0, '+'), (-1.0, '-')] {
                     inputs.push((format!("drive{tag}"), vec![period_override(d.period_s + sign * d.u_s)], "empty_nominal".into()));
                 }
@@ -399,5 +393,5 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     for smp in &samples {
         crate::case::Case::load_with(&smp.case, &smp.overrides).with_context(|| format!("sample `{}`", smp.id))?;
     }
-    Ok(Plan { liquids: s.liquids.clone(), models: s.models.clone(), rig, calibration, samples, record, drive: s.drive.clone(), drives })
+    Ok(Plan { liquids: s.liquids.clone(), models: s.models.clone(), rig, calibration, samples, record, drive: s.drive.as_str().to_string(), drives })
 }
