@@ -56,8 +56,8 @@ pub struct Summary {
     /// The run's max |phi| [deg] over 0-20 s, 0-30 s and the whole run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_abs_phi_deg: Option<WindowedMax>,
-    /// The models as run (the case's, with its presets and overrides), e.g. `SPH 2D
-    /// (dx 8 mm), Gerrits 1-DOF`.
+    /// The models as run (the case's, with its presets and overrides), e.g. `water, 3D
+    /// SPH (8 particles across the depth)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub models: Option<String>,
     /// The peak resident memory of the run, every segment of a resumed run [MB];
@@ -143,8 +143,8 @@ pub struct CouplingSummary {
     pub nonconverged_steps: u64,
     /// The predictor of the interface values.
     pub predictor: Predictor,
-    /// The coupling scheme, as the case's `coupling.scheme` reads in Rust (`Explicit`,
-    /// `Implicit(..)`).
+    /// The coupling scheme: `ExplicitSerial`, `ExplicitParallel` or `Implicit` (the
+    /// case's `coupling.scheme` as Rust names it).
     pub scheme: String,
     /// The sub-steps per coupling step of each component, in system order.
     pub substeps: Vec<usize>,
@@ -492,7 +492,7 @@ mod tests {
         assert_eq!((b.fluid, b.cpu_time_s, b.reference), (None, None, None));
         let nulls = r#"{"case": "c", "end_time_s": 0.0, "status": "completed", "steps": 0, "wall_time_s": 0.1, "fluid": null, "cpu_time_s": null}"#;
         let n: Summary = serde_json::from_str(nulls).unwrap();
-        assert_eq!((n.fluid, n.cpu_time_s), (Some(None), Some(None)));
+        assert_eq!((&n.fluid, n.cpu_time_s), (&Some(None), Some(None)));
         assert!(n.to_file_text().unwrap().contains("\"fluid\": null"));
     }
 }
