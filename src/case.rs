@@ -571,6 +571,12 @@ pub enum FluidConfig {
         /// A forced SPH time step [s] (checked against the stability limit).
         #[serde(default)]
         time_step: Option<f64>,
+        /// The SPH time scheme: `symplectic` (the default: two force evaluations per
+        /// step) or `pec` (predict-evaluate-correct: the same predictor and corrector
+        /// with one force evaluation per step, the predictor taking the previous
+        /// midpoint's rates).
+        #[serde(default)]
+        time_scheme: slosh_fluid::SphTimeScheme,
         /// Gravity [m/s2].
         #[serde(default = "d_g")]
         gravity: f64,
@@ -1111,7 +1117,7 @@ impl FluidConfig {
     /// The solver configuration of an SPH fluid (an error for other models).
     pub fn sph_config(&self) -> Result<slosh_fluid::SphConfig> {
         let FluidConfig::Sph {
-            tank, liquid, resolution, h_over_dx, sound_speed, delta, artificial_viscosity, cfl, time_step, gravity, depth_friction, ..
+            tank, liquid, resolution, h_over_dx, sound_speed, delta, artificial_viscosity, cfl, time_step, time_scheme, gravity, depth_friction, ..
         } =
             self
         else {
@@ -1141,6 +1147,7 @@ impl FluidConfig {
             depth: tank.depth,
             skin_ratio: 0.1,
             fixed_dt: *time_step,
+            time_scheme: *time_scheme,
             phi_fill: 0.0,
             fill_width: None,
             periodic_x: false,

@@ -9,7 +9,7 @@ use crate::fourtakas2019::Fourtakas2019;
 use crate::morris1997::Morris1997;
 use crate::particles::Particles;
 use crate::solver::{Kinematics, Parts, Settings, Solver};
-use crate::symplectic::Symplectic;
+use crate::integrator::SphTimeScheme;
 use crate::tait::Tait;
 use crate::sph_liquid::TankSphD;
 use crate::tank::{box_wall_particles, box_wall_particles_periodic_z, channel_walls, fill_box, fill_column, wall_particles, Tank};
@@ -19,7 +19,7 @@ use crate::eos::EquationOfState;
 /// The default 2D solver: Wendland C2, Tait, Fourtakas et al. (2019) density
 /// diffusion, Morris laminar (+ optional Monaghan) viscosity, Adami et al. (2012)
 /// walls, symplectic time stepping.
-pub type TankSph = Solver<2, WendlandC2<2>, Tait, Fourtakas2019, Morris1997, Adami2012, Symplectic>;
+pub type TankSph = Solver<2, WendlandC2<2>, Tait, Fourtakas2019, Morris1997, Adami2012, SphTimeScheme>;
 
 /// Everything that defines a 2D tank run.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -56,6 +56,8 @@ pub struct SphConfig {
     pub skin_ratio: f64,
     /// A forced time step \[s\].
     pub fixed_dt: Option<f64>,
+    /// The time scheme ([`SphTimeScheme::Symplectic`] by default).
+    pub time_scheme: SphTimeScheme,
     /// Roll angle at which the initial free surface is level in the world \[rad\].
     pub phi_fill: f64,
     /// Fill only a column this wide against the left wall \[m\] (a dam break); the
@@ -96,6 +98,7 @@ impl Default for SphConfig {
             depth: 0.062,
             skin_ratio: 0.1,
             fixed_dt: None,
+            time_scheme: SphTimeScheme::Symplectic,
             phi_fill: 0.0,
             fill_width: None,
             periodic_x: false,
@@ -279,7 +282,7 @@ impl SphConfig {
             diffusion: Fourtakas2019::new(self.delta, h, self.c0, self.rho0),
             viscosity: Morris1997::new(self.nu / laplacian_lattice_moment(h, self.dx), h, self.alpha, self.c0),
             wall: Adami2012,
-            integrator: Symplectic,
+            integrator: self.time_scheme,
         };
         let set = Settings {
             tank: self.tank,
@@ -365,7 +368,7 @@ impl SphConfig {
             diffusion: Fourtakas2019::new(self.delta, h, self.c0, self.rho0),
             viscosity: Morris1997::new(self.nu / laplacian_lattice_moment_3d(h, self.dx), h, self.alpha, self.c0),
             wall: Adami2012,
-            integrator: Symplectic,
+            integrator: self.time_scheme,
         };
         let set = Settings {
             tank: self.tank,

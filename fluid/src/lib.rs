@@ -24,7 +24,7 @@
 //! | density diffusion | [`DensityDiffusion`] | [`Fourtakas2019`] |
 //! | viscosity | [`Viscosity`] | [`Morris1997`] (laminar + optional Monaghan) |
 //! | walls | [`WallBoundary`] | [`Adami2012`] |
-//! | time stepping | [`Integrator`] | [`Symplectic`] |
+//! | time stepping | [`Integrator`] | [`Symplectic`] (two evaluations a step), [`Pec`] (one); [`SphTimeScheme`] chooses |
 //!
 //! The solver works in the tank frame (walls at rest; gravity turned by -phi plus
 //! the frame's Euler, centrifugal and Coriolis accelerations) and returns the liquid's
@@ -56,6 +56,7 @@ pub mod liquid;
 mod morris1997;
 pub mod neighbours;
 mod pair;
+mod pec;
 mod particles;
 pub mod plates;
 mod roll_inputs;
@@ -79,7 +80,7 @@ pub use density_diffusion::DensityDiffusion;
 pub use eos::EquationOfState;
 pub use error::FluidError;
 pub use fourtakas2019::Fourtakas2019;
-pub use integrator::{Evaluate, Integrator};
+pub use integrator::{Evaluate, Integrator, SphTimeScheme};
 pub use kernel::Kernel;
 pub use liquid::{decode_state, encode_state, Liquid, LiquidVariable, RollKinematics, VariableKind};
 pub use morris1997::Morris1997;
@@ -91,6 +92,7 @@ pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};
 pub use spec::LiquidSpec;
 pub use shallow_water::{ShallowWater, ShallowWaterLiquid, ShallowWaterParams, ShallowWaterState, SwFriction, SwTimeScheme};
+pub use pec::Pec;
 pub use symplectic::Symplectic;
 pub use tait::Tait;
 pub use tank::Tank;

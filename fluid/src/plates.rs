@@ -27,7 +27,7 @@ use crate::morris1997::Morris1997;
 use crate::particles::Particles;
 use crate::solver::{Kinematics, Parts, Settings, Solver};
 use crate::sph_liquid::TankSphD;
-use crate::symplectic::Symplectic;
+use crate::integrator::SphTimeScheme;
 use crate::tait::Tait;
 use crate::tank::Tank;
 use crate::wendland_c2::WendlandC2;
@@ -58,6 +58,8 @@ pub struct PlateFlow {
     pub delta: f64,
     /// Courant number.
     pub cfl: f64,
+    /// The time scheme.
+    pub time_scheme: SphTimeScheme,
 }
 
 impl Default for PlateFlow {
@@ -77,6 +79,7 @@ impl Default for PlateFlow {
             c0: 0.5,
             delta: 0.1,
             cfl: 0.25,
+            time_scheme: SphTimeScheme::Symplectic,
         }
     }
 }
@@ -192,7 +195,7 @@ impl PlateFlow {
             diffusion: Fourtakas2019::new(self.delta, h, self.c0, self.rho0),
             viscosity: Morris1997::new(self.nu / laplacian_lattice_moment_3d(h, dx), h, 0.0, self.c0),
             wall: Adami2012,
-            integrator: Symplectic,
+            integrator: self.time_scheme,
         };
         let set = Settings {
             tank,

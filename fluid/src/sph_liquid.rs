@@ -19,7 +19,7 @@ use crate::fourtakas2019::Fourtakas2019;
 use crate::liquid::{Liquid, LiquidVariable, RollKinematics};
 use crate::morris1997::Morris1997;
 use crate::solver::{Solver, SolverState};
-use crate::symplectic::Symplectic;
+use crate::integrator::SphTimeScheme;
 use crate::tait::Tait;
 use crate::vtk::{write_pvd, write_vtp, PointField};
 use crate::wendland_c2::WendlandC2;
@@ -27,7 +27,7 @@ use crate::wendland_c2::WendlandC2;
 /// The default solver in `D` dimensions: Wendland C2, Tait, Fourtakas et al. (2019)
 /// density diffusion, Morris laminar (+ optional Monaghan) viscosity, Adami et al.
 /// (2012) walls, symplectic time stepping.
-pub type TankSphD<const D: usize> = Solver<D, WendlandC2<D>, Tait, Fourtakas2019, Morris1997, Adami2012, Symplectic>;
+pub type TankSphD<const D: usize> = Solver<D, WendlandC2<D>, Tait, Fourtakas2019, Morris1997, Adami2012, SphTimeScheme>;
 
 /// Where and how often to write particle snapshots.
 #[derive(Clone, Debug)]
