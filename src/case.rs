@@ -321,8 +321,9 @@ fn default_half_window() -> f64 {
     0.05
 }
 
-/// The liquid: a preset name (`"water"`, `"oil"`, `"glycerin"`, SPEC values at 19 C) or
-/// explicit properties (`{"density": ..., "dynamic_viscosity": ...}`, no other field).
+/// The liquid: a preset name (`"water"`, `"oil"`, `"glycerin"`: the liquids of the
+/// benchmark's data, [`slosh_spheric9::data`], SPEC values at 19 C) or explicit
+/// properties (`{"density": ..., "dynamic_viscosity": ...}`, no other field).
 #[derive(Clone, Debug)]
 pub enum LiquidConfig {
     /// A preset.
@@ -352,7 +353,8 @@ impl<'de> Deserialize<'de> for LiquidConfig {
         impl<'de> serde::de::Visitor<'de> for Visit {
             type Value = LiquidConfig;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a preset (\"water\", \"oil\", \"glycerin\") or an object {\"density\": ..., \"dynamic_viscosity\": ...}")
+                let presets: Vec<String> = slosh_spheric9::data().liquid_names().map(|n| format!("{n:?}")).collect();
+                write!(f, "a preset ({}) or an object {{\"density\": ..., \"dynamic_viscosity\": ...}}", presets.join(", "))
             }
             fn visit_str<E: serde::de::Error>(self, s: &str) -> std::result::Result<LiquidConfig, E> {
                 Ok(LiquidConfig::Preset(s.to_string()))
@@ -375,12 +377,13 @@ impl LiquidConfig {
     /// (density, kinematic viscosity).
     pub fn properties(&self) -> Result<(f64, f64)> {
         Ok(match self {
-            LiquidConfig::Preset(n) => match n.as_str() {
-                "water" => (998.0, 8.94e-4 / 998.0),
-                "oil" => (990.0, 0.045 / 990.0),
-                "glycerin" => (1261.0, 0.934 / 1261.0),
-                other => bail!("`fluid.liquid` = {other:?}: unknown preset (water, oil, glycerin)"),
-            },
+            LiquidConfig::Preset(n) => {
+                let data = slosh_spheric9::data();
+                let Ok(l) = data.liquid(n) else {
+                    bail!("`fluid.liquid` = {n:?}: unknown preset ({})", data.liquid_names().collect::<Vec<_>>().join(", "));
+                };
+                (l.density, l.kinematic_viscosity())
+            }
             LiquidConfig::Custom { density, dynamic_viscosity } => {
                 let (d0, d1) = DENSITY_RANGE;
                 let within = |lo: f64, hi: f64| format!("must be from {} to {}", crate::num::fmt(lo), crate::num::fmt(hi));
@@ -414,20 +417,21 @@ pub struct TankConfig {
     pub fill: f64,
 }
 
+// The benchmark's figures ([`slosh_spheric9::data`]).
 fn d_len() -> f64 {
-    0.9
+    slosh_spheric9::data().tank.length
 }
 fn d_height() -> f64 {
-    0.508
+    slosh_spheric9::data().tank.height
 }
 fn d_axis() -> f64 {
-    0.47
+    slosh_spheric9::data().tank.axis_height
 }
 fn d_depth() -> f64 {
-    0.062
+    slosh_spheric9::data().tank.depth
 }
 fn d_fill() -> f64 {
-    0.092
+    slosh_spheric9::data().fill
 }
 
 impl Default for TankConfig {
@@ -462,7 +466,7 @@ fn d_cfl() -> f64 {
     0.25
 }
 fn d_g() -> f64 {
-    9.81
+    slosh_spheric9::data().gravity
 }
 /// Which moment the SPH liquid reports to the coupling.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]

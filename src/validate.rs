@@ -49,7 +49,6 @@ pub struct LiquidData {
 
 /// The benchmark's data file.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
 pub struct BenchmarkData {
     /// Where the figures come from.
     #[serde(rename = "_source")]

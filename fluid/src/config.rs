@@ -79,21 +79,22 @@ pub struct SphConfig {
 }
 
 impl Default for SphConfig {
-    /// SPHERIC Test 9 with 92 mm of water at dx = 92/16 mm.
+    /// SPHERIC Test 9 with its fill of water at dx = fill / 16 ([`slosh_spheric9::data`]).
     fn default() -> Self {
+        let b = slosh_spheric9::data();
         Self {
             tank: Tank::default(),
-            fill: 0.092,
-            rho0: 998.0,
-            nu: 8.96e-7,
-            dx: 0.092 / 16.0,
+            fill: b.fill,
+            rho0: b.water().density,
+            nu: b.water().kinematic_viscosity(),
+            dx: b.fill / 16.0,
             h_over_dx: 1.6,
             c0: 20.0,
             delta: 0.1,
             alpha: 0.005,
             cfl: 0.25,
-            gravity: 9.81,
-            depth: 0.062,
+            gravity: b.gravity,
+            depth: b.tank.depth,
             skin_ratio: 0.1,
             fixed_dt: None,
             phi_fill: 0.0,

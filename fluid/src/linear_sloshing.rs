@@ -136,9 +136,12 @@ mod damping_as_pair {
 }
 
 impl Default for LinearSloshingParams {
-    /// The SPHERIC Test 9 tank with 92 mm of water, 32 modes, boundary-layer damping.
+    /// The SPHERIC Test 9 tank with its fill of water ([`slosh_spheric9::data`]), 32
+    /// modes, boundary-layer damping.
     fn default() -> Self {
-        Self { length: 0.9, fill: 0.092, bottom: -0.47, depth: 0.062, rho: 998.0, nu: 8.96e-7, g: 9.81, modes: 32, damping: ModalDamping::BoundaryLayer }
+        let b = slosh_spheric9::data();
+        let (t, w) = (b.tank, b.water());
+        Self { length: t.length, fill: b.fill, bottom: t.bottom(), depth: t.depth, rho: w.density, nu: w.kinematic_viscosity(), g: b.gravity, modes: 32, damping: ModalDamping::BoundaryLayer }
     }
 }
 

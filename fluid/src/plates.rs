@@ -61,15 +61,17 @@ pub struct PlateFlow {
 }
 
 impl Default for PlateFlow {
-    /// Glycerin (SPEC) between the 62 mm plates at the first sloshing frequency
+    /// Glycerin's density (SPEC, [`slosh_spheric9::data`]; the viscosity rounded)
+    /// between plates the tank's depth apart (62 mm) at the first sloshing frequency
     /// 2 pi / 1.9268 s, driven to about 1 cm/s, 16 particles across; sound speed
     /// 0.5 m/s, 50 times the largest speed (no gravity, so nothing else sets it).
     fn default() -> Self {
+        let b = slosh_spheric9::data();
         Self {
-            gap: 0.062,
+            gap: b.tank.depth,
             across: 16,
             n_periodic: 8,
-            rho0: 1261.0,
+            rho0: b.liquid("glycerin").expect("the benchmark data holds glycerin").density,
             nu: 7.4e-4,
             force: 0.03,
             omega: 2.0 * std::f64::consts::PI / 1.9268,

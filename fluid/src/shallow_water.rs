@@ -230,16 +230,19 @@ pub struct ShallowWaterParams {
 }
 
 impl Default for ShallowWaterParams {
-    /// The SPHERIC Test 9 tank with 92 mm of water, 200 cells, laminar friction.
+    /// The SPHERIC Test 9 tank with its fill of water ([`slosh_spheric9::data`]), 200
+    /// cells, laminar friction.
     fn default() -> Self {
+        let b = slosh_spheric9::data();
+        let (t, w) = (b.tank, b.water());
         Self {
-            length: 0.9,
-            fill: 0.092,
-            bottom: -0.47,
-            depth: 0.062,
-            rho: 998.0,
-            nu: 8.94e-4 / 998.0,
-            g: 9.81,
+            length: t.length,
+            fill: b.fill,
+            bottom: t.bottom(),
+            depth: t.depth,
+            rho: w.density,
+            nu: w.kinematic_viscosity(),
+            g: b.gravity,
             cells: 200,
             cfl: 0.45,
             time_scheme: SwTimeScheme::SspRk3,

@@ -18,9 +18,10 @@ pub struct Tank {
 }
 
 impl Default for Tank {
-    /// The SPHERIC Test 9 tank: 900 x 508 mm, O 470 mm above the bottom.
+    /// The SPHERIC Test 9 tank ([`slosh_spheric9::data`]).
     fn default() -> Self {
-        Self { length: 0.9, height: 0.508, bottom: -0.47 }
+        let t = slosh_spheric9::data().tank;
+        Self { length: t.length, height: t.height, bottom: t.bottom() }
     }
 }
 

@@ -44,9 +44,11 @@ pub struct RollParams {
 }
 
 impl Default for RollParams {
-    /// The benchmark's values (SPEC.md).
+    /// The benchmark's values ([`slosh_spheric9::data`]).
     fn default() -> Self {
-        Self { i0: 26.9, m: 4.978, s_g: -29.2, k_df: 0.540, b_phi: 0.326, g: 9.81 }
+        let b = slosh_spheric9::data();
+        let r = b.rig;
+        Self { i0: r.i0, m: r.m, s_g: r.s_g, k_df: r.k_df, b_phi: r.b_phi, g: b.gravity }
     }
 }
 
