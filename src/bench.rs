@@ -150,16 +150,17 @@ fn bench_one(label: &str, dx: f64, h_over_dx: f64, dim: usize, seconds: f64) -> 
 /// With `dimension = Some(d)` only the rows of that dimension.
 pub fn run(seconds: f64, quick: bool, dimension: Option<usize>) -> Result<Vec<BenchRow>> {
     let h = SphConfig::default().h_over_dx;
+    let fill = slosh_spheric9::data().fill;
     let mut configs = vec![
-        ("~2.5k (16 across 92 mm)", 0.092 / 16.0, h, 2),
+        ("~2.5k (16 across 92 mm)", fill / 16.0, h, 2),
         ("comparison dx = 3 mm, h = 1.3 dx", 0.003, 1.3, 2),
         ("dx = 3 mm, default h", 0.003, h, 2),
-        ("~10k (32 across)", 0.092 / 32.0, h, 2),
-        ("3D ~3.1k (8 across)", 0.092 / 8.0, h, 3),
+        ("~10k (32 across)", fill / 32.0, h, 2),
+        ("3D ~3.1k (8 across)", fill / 8.0, h, 3),
     ];
     if !quick {
-        configs.push(("~40k (64 across)", 0.092 / 64.0, h, 2));
-        configs.push(("3D ~11k (12 across)", 0.092 / 12.0, h, 3));
+        configs.push(("~40k (64 across)", fill / 64.0, h, 2));
+        configs.push(("3D ~11k (12 across)", fill / 12.0, h, 3));
     }
     if let Some(d) = dimension {
         configs.retain(|c| c.3 == d);
@@ -546,7 +547,7 @@ pub fn lanes_name(l: Lanes) -> &'static str {
 
 impl Default for DrivenOptions {
     fn default() -> Self {
-        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: 0.092 / 8.0, wall_reach: Some(0.3), pair_mode: None, lanes: vec![Lanes::Native] }
+        Self { warm_up: 0.2, seconds: 3.0, steps: None, repeats: 3, dimension: None, dx_2d: 0.003, dx_3d: slosh_spheric9::data().fill / 8.0, wall_reach: Some(0.3), pair_mode: None, lanes: vec![Lanes::Native] }
     }
 }
 

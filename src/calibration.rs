@@ -281,9 +281,10 @@ pub fn measure(by: &str) -> Result<Calibration> {
         let coupling_step_s = (per_step - rk4_substep_s).max(1e-7);
         let base_memory_bytes = peak_rss_bytes().unwrap_or(limits::MEMORY_BASE);
         let tilt = 2f64.to_radians();
-        let cfg2 = slosh_fluid::SphConfig { dx: 0.092 / 12.0, phi_fill: tilt, ..Default::default() };
+        let fill = slosh_spheric9::data().fill;
+        let cfg2 = slosh_fluid::SphConfig { dx: fill / 12.0, phi_fill: tilt, ..Default::default() };
         let (sph2, b2, build2) = time_sph(&cfg2, 2, 1.0)?;
-        let cfg3 = slosh_fluid::SphConfig { dx: 0.092 / 8.0, phi_fill: tilt, ..Default::default() };
+        let cfg3 = slosh_fluid::SphConfig { dx: fill / 8.0, phi_fill: tilt, ..Default::default() };
         let (sph3, b3, build3) = time_sph(&cfg3, 3, 1.2)?;
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
         Ok(Calibration {

@@ -52,17 +52,19 @@ pub fn assert_fails_with(out: &Output, needles: &[&str]) {
 /// An independent integration of the SPEC's roll equation, sharing no code with the
 /// project: Moreau-Jean time stepping (semi-implicit Euler with the dry friction as a
 /// set-valued force, which sticks exactly) at a step of 10 microseconds, with the
-/// measured mass motion interpolated linearly, with the SPEC's parameters and dry
-/// friction moment `k_df` [N m]. Samples (t [s], phi [deg]) every millisecond.
+/// measured mass motion interpolated linearly, with the SPEC's parameters (the
+/// benchmark's data, `cases/data/spheric9.json`) and dry friction moment `k_df` [N m].
+/// Samples (t [s], phi [deg]) every millisecond.
 pub fn independent_empty_tank(t_end: f64, k_df: f64) -> Vec<(f64, f64)> {
-    independent_empty_tank_with(t_end, k_df, 0.326)
+    independent_empty_tank_with(t_end, k_df, slosh_spheric9::data().rig.b_phi)
 }
 
 /// [`independent_empty_tank`] with the linear damping `b_phi` [N m s/rad] too.
 pub fn independent_empty_tank_with(t_end: f64, k_df: f64, b: f64) -> Vec<(f64, f64)> {
     let c = columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "xi_m", "dxi_dt_m_s"]);
     let (tt, xi, xd) = (&c[0], &c[1], &c[2]);
-    let (i0, m, s_g, g) = (26.9, 4.978, -29.2, 9.81);
+    let b = slosh_spheric9::data();
+    let (i0, m, s_g, g) = (b.rig.i0, b.rig.m, b.rig.s_g, b.gravity);
     let h = 1e-5;
     let n = (t_end / h).round() as usize;
     let dt_table = tt[1] - tt[0];
