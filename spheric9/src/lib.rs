@@ -180,6 +180,36 @@ impl Spheric9 {
     }
 }
 
+/// Checks that serde_json reads every number of the JSON text `json` to the same bits as
+/// Rust's (correctly rounded) `str::parse::<f64>` does: its default float parser is
+/// faster and may be one unit in the last place off, and a data file that replaces a
+/// literal of the code must give the code's figures to the bit. Returns the first
+/// number read otherwise.
+pub fn numbers_read_exactly(json: &str) -> Result<(), String> {
+    let (mut in_string, mut escaped, mut token) = (false, false, String::new());
+    for c in json.chars().chain(std::iter::once(' ')) {
+        if in_string {
+            (escaped, in_string) = (!escaped && c == '\\', escaped || c != '"');
+            continue;
+        }
+        let starts = c.is_ascii_digit() || c == '-';
+        if starts || (!token.is_empty() && "+.eE".contains(c)) {
+            token.push(c);
+            continue;
+        }
+        if !token.is_empty() {
+            let exact: f64 = token.parse().map_err(|e| format!("`{token}`: {e}"))?;
+            let read: f64 = serde_json::from_str(&token).map_err(|e| format!("`{token}`: {e}"))?;
+            if exact.to_bits() != read.to_bits() {
+                return Err(format!("`{token}` reads as {read:e}, not {exact:e}"));
+            }
+            token.clear();
+        }
+        in_string = c == '"';
+    }
+    Ok(())
+}
+
 /// The benchmark's data, read once from the embedded file. (The file is checked by this
 /// crate's tests; a malformed one is a build mistake, so this panics on it.)
 pub fn data() -> &'static Spheric9 {
@@ -198,6 +228,12 @@ mod tests {
         assert_eq!(b.tank.bottom(), -0.47);
         assert!(b.water().measured_max_deg.is_none());
         assert_eq!(b.measured_max("oil").map(|m| m.len()), Some(2));
+    }
+
+    #[test]
+    fn every_number_reads_as_the_code_would_write_it() {
+        numbers_read_exactly(JSON).unwrap();
+        assert!(numbers_read_exactly(r#"{"a": "x\" 1", "b": [1e-3, -0.5, true]}"#).is_ok());
     }
 
     #[test]
