@@ -3,8 +3,8 @@
 //! and the 3D SPH solver's particle-step on one and two threads, their memory per
 //! particle, the program's own memory), stored as JSON, and taken back while the machine
 //! is the same (host, processor, cores). `slosh bench` measures and stores it; `slosh
-//! check` measures it on first use; `slosh run` takes what is stored, else the constants
-//! of [`crate::limits`].
+//! check` measures it on first use; `slosh run` takes what is stored, else the shipped costs
+//! of `cases/data/machine_costs.json` ([`crate::limits::shipped`]).
 //!
 //! The file is `$SLOSH_CALIBRATION` if set (`none`: never measure or store, use the
 //! constants), else `$XDG_CACHE_HOME/slosh/calibration.json`, else
@@ -51,17 +51,17 @@ pub struct Calibration {
 /// The per-step costs an estimate takes, and where they come from.
 #[derive(Clone, Debug, Serialize)]
 pub struct Costs {
-    /// See [`limits::COST_COUPLING_STEP_S`].
+    /// See [`limits::MachineCosts::coupling_step_s`].
     pub coupling_step_s: f64,
-    /// See [`limits::COST_RK4_SUBSTEP_S`].
+    /// See [`limits::MachineCosts::rk4_substep_s`].
     pub rk4_substep_s: f64,
     /// This machine's speed against the one the constants were measured on (the coupling
-    /// step's cost over [`limits::COST_COUPLING_STEP_S`]): the linear-sloshing and
+    /// step's cost over [`limits::MachineCosts::coupling_step_s`]): the linear-sloshing and
     /// shallow-water constants, which are not measured, are scaled by it.
     pub speed_factor: f64,
-    /// See [`limits::COST_SPH_PARTICLE_STEP_S`]; on 1 and on 2 or more threads.
+    /// See [`limits::MachineCosts::sph2_particle_step_s`]; on 1 and on 2 or more threads.
     pub sph2_particle_step_s: [f64; 2],
-    /// See [`limits::COST_SPH3_PARTICLE_STEP_S`]; on 1 and on 2 or more threads.
+    /// See [`limits::MachineCosts::sph3_particle_step_s`]; on 1 and on 2 or more threads.
     pub sph3_particle_step_s: [f64; 2],
     /// Wall time to set up the 2D and the 3D solver, per particle [s].
     pub sph_build_s: [f64; 2],
@@ -82,20 +82,21 @@ pub struct Costs {
 const MEMORY_ROOM: f64 = 1.5;
 
 impl Costs {
-    /// The constants of [`crate::limits`], measured elsewhere.
+    /// The shipped costs ([`limits::shipped`]), measured elsewhere.
     pub fn constants(why: &str) -> Self {
-        let two = |c: f64| [c, c / limits::SPH_TWO_THREAD_SPEEDUP];
+        let m = limits::shipped();
+        let two = |c: f64| [c, c / m.sph_two_thread_speedup];
         Self {
-            coupling_step_s: limits::COST_COUPLING_STEP_S,
-            rk4_substep_s: limits::COST_RK4_SUBSTEP_S,
+            coupling_step_s: m.coupling_step_s,
+            rk4_substep_s: m.rk4_substep_s,
             speed_factor: 1.0,
-            sph2_particle_step_s: two(limits::COST_SPH_PARTICLE_STEP_S),
-            sph3_particle_step_s: two(limits::COST_SPH3_PARTICLE_STEP_S),
+            sph2_particle_step_s: two(m.sph2_particle_step_s),
+            sph3_particle_step_s: two(m.sph3_particle_step_s),
             sph_build_s: [0.0; 2],
-            sph2_bytes_per_particle: limits::MEMORY_PER_PARTICLE,
-            sph3_bytes_per_particle: limits::MEMORY_PER_PARTICLE_3D,
-            base_memory_bytes: limits::MEMORY_BASE,
-            source: format!("the stored constants of src/limits.rs ({why})"),
+            sph2_bytes_per_particle: m.sph2_bytes_per_particle,
+            sph3_bytes_per_particle: m.sph3_bytes_per_particle,
+            base_memory_bytes: m.base_memory_bytes,
+            source: format!("the shipped costs of cases/data/machine_costs.json ({why})"),
             calibrated: false,
         }
     }
@@ -103,8 +104,8 @@ impl Costs {
     fn from_calibration(c: &Calibration, source: String) -> Self {
         Self {
             coupling_step_s: c.coupling_step_s,
-            rk4_substep_s: if c.rk4_substep_s > 0.0 { c.rk4_substep_s } else { limits::COST_RK4_SUBSTEP_S },
-            speed_factor: c.coupling_step_s / limits::COST_COUPLING_STEP_S,
+            rk4_substep_s: if c.rk4_substep_s > 0.0 { c.rk4_substep_s } else { limits::shipped().rk4_substep_s },
+            speed_factor: c.coupling_step_s / limits::shipped().coupling_step_s,
             sph2_particle_step_s: c.sph2_particle_step_s,
             sph3_particle_step_s: c.sph3_particle_step_s,
             sph_build_s: c.sph_build_s,
@@ -116,7 +117,7 @@ impl Costs {
         }
     }
 
-    /// What `slosh run` takes: the stored calibration of this machine, else the constants
+    /// What `slosh run` takes: the stored calibration of this machine, else the shipped costs
     /// (a run does not stop to measure).
     pub fn stored_or_constants() -> Self {
         match load() {
@@ -126,7 +127,7 @@ impl Costs {
     }
 
     /// What `slosh check` takes: the stored calibration of this machine, else one
-    /// measured now (and stored), else the constants.
+    /// measured now (and stored), else the shipped costs.
     pub fn for_check() -> Self {
         let why = match load() {
             Ok((c, p)) => return Self::from_calibration(&c, stored_source(&c, &p)),
@@ -279,7 +280,7 @@ pub fn measure(by: &str) -> Result<Calibration> {
         let rk4_substep_s = ((walls[2].1 - walls[1].1) / (8.0 * walls[1].0)).max(1e-8);
         // Two RK4 sub-steps a step (0.5 ms in 1 ms): the second is costed apart.
         let coupling_step_s = (per_step - rk4_substep_s).max(1e-7);
-        let base_memory_bytes = peak_rss_bytes().unwrap_or(limits::MEMORY_BASE);
+        let base_memory_bytes = peak_rss_bytes().unwrap_or(limits::shipped().base_memory_bytes);
         let tilt = 2f64.to_radians();
         let fill = slosh_spheric9::data().fill;
         let cfg2 = slosh_fluid::SphConfig { dx: fill / 12.0, phi_fill: tilt, ..Default::default() };

@@ -1,8 +1,8 @@
 //! What a run will cost, estimated from the case alone (nothing is allocated), and the
 //! limits beyond which a run is refused: `slosh check` prints the estimate, `slosh run`
 //! refuses what cannot fit before it starts. The per-step costs are this machine's
-//! calibration ([`crate::calibration`]) where there is one; the constants below are the
-//! fallback.
+//! calibration ([`crate::calibration`]) where there is one; the shipped costs of
+//! `cases/data/machine_costs.json` ([`shipped`]) are the fallback.
 //!
 //! Hard limits (refused even with `--force`): a step count beyond 2^53 (checked when
 //! the case is read), more memory than the machine has (RAM and swap). Soft limits
@@ -11,6 +11,7 @@
 //! more than [`SOFT_OUTPUT_BYTES`] of output.
 
 use anyhow::{bail, Result};
+use serde::Deserialize;
 
 pub use crate::calibration::Costs;
 use crate::case::{Case, FluidConfig, StructureConfig};
@@ -23,51 +24,58 @@ pub const SOFT_WALL_S: f64 = 2.0 * 86400.0;
 /// Soft limit on the output written [bytes].
 pub const SOFT_OUTPUT_BYTES: f64 = 50e9;
 
-/// Wall time of one coupling step of the empty tank (the roll model with two RK4
-/// sub-steps, a CSV row) [s]: `slosh run cases/spheric9_empty.json --set
-/// output.plot=false` does its 31500 steps in 0.45 s here (release build, the 2 cores
-/// shared with other builds).
-pub const COST_COUPLING_STEP_S: f64 = 13e-6;
-/// Wall time per further RK4 sub-step of a roll model [s].
-pub const COST_RK4_SUBSTEP_S: f64 = 2e-6;
-/// Wall time per linear-sloshing mode and coupling step [s]:
-/// `slosh run cases/spheric9_water_linear.json --set output.plot=false` (32 modes,
-/// 15750 steps) takes 0.37 s here, 10 us a step more than the empty tank.
-pub const COST_MODE_STEP_S: f64 = 0.3e-6;
-/// Wall time per SPH particle (fluid and wall) and SPH step on one thread [s]: the
-/// `slosh bench` row of ~2.5k fluid particles in the README (2512 fluid + 2024 wall
-/// particles, 2.113 ms a step on 1 thread, 1.325 ms on 2). The water benchmark at 12
-/// particles across the depth (2932 particles, about 209k SPH steps) took 247 s on 2
-/// threads, where this estimate gives 180 s. (On a loaded machine it is 4 times slower.)
-pub const COST_SPH_PARTICLE_STEP_S: f64 = 0.47e-6;
-/// Wall time per shallow-water cell and SSP-RK3 stage [s]: the water case at 200 cells
-/// (cfl 0.45, about seven stages per 2 ms coupling step) took 3.6 CPU s on a loaded
-/// machine, about 150 ns per cell and stage (docs/results/shallow_water.md).
-pub const COST_SW_CELL_STAGE_S: f64 = 150e-9;
-/// Wall time per 3D SPH particle (fluid and kept wall) and SPH step on one thread [s]:
-/// the `slosh bench --dimension 3` row at 8 across (3120 fluid + 25584 wall particles)
-/// took 96-116 ms a step on 2 threads with the machine loaded (docs/results/sph_3d.md),
-/// 5.6 us per particle-step on one thread with the two-thread speed-up below. A 3D
-/// particle has about four times the 2D neighbours; most wall particles only sum their
-/// fluid neighbours' pressure. On idle cores (the other jobs paused) the driven row with
-/// every wall particle kept, as the presets lay them (`slosh bench --rows driven
-/// --dimension 3 --all-walls`, 3120 fluid + 40976 wall particles), took 53-62 ms a step on
-/// one thread, 1.2-1.4 us per particle-step, and 1.8-1.9 times less on two
-/// (docs/results/bench.md, "3D side by side with DualSPHysics 5.4"): the figure kept here
-/// is the shared machine's, which the long runs see.
-pub const COST_SPH3_PARTICLE_STEP_S: f64 = 5.6e-6;
-/// Memory per 3D SPH particle [bytes]: 1710 measured (docs/results/sph_3d.md), with room.
-pub const MEMORY_PER_PARTICLE_3D: f64 = 2500.0;
-/// Speed-up of the SPH solver on two or more threads (the same row).
-pub const SPH_TWO_THREAD_SPEEDUP: f64 = 1.6;
-/// Memory per SPH particle, fluid or wall [bytes]: the same table's 19 MiB peak for
-/// 48k particles is 400 bytes each; 1000 leaves room.
-pub const MEMORY_PER_PARTICLE: f64 = 1000.0;
-/// Memory per coupling step [bytes]: the roll history kept for the summary and the
-/// plot (two f64), with room for the vector's growth and a checkpoint's copy as text.
-pub const MEMORY_PER_STEP: f64 = 80.0;
-/// Memory of the program itself [bytes].
-pub const MEMORY_BASE: f64 = 50e6;
+/// The shipped per-step costs, `cases/data/machine_costs.json` (embedded): what an
+/// estimate takes where this machine has no calibration ([`crate::calibration`]; `slosh
+/// bench` measures one and stores it).
+pub const MACHINE_COSTS_JSON: &str = include_str!("../cases/data/machine_costs.json");
+
+/// The per-step costs measured on the machine the project was developed on (2 cores
+/// shared with other builds), as `cases/data/machine_costs.json` holds them: the fallback
+/// of [`Costs`] where this machine has no calibration. How each was measured is in the
+/// file's `_notes`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MachineCosts {
+    /// What the file is.
+    #[serde(rename = "_source")]
+    pub source: String,
+    /// Wall time of one coupling step of the empty tank (the roll model with two RK4
+    /// sub-steps, a CSV row) [s].
+    pub coupling_step_s: f64,
+    /// Wall time per further RK4 sub-step of a roll model [s].
+    pub rk4_substep_s: f64,
+    /// Wall time per linear-sloshing mode and coupling step [s] (not calibrated: scaled
+    /// by [`Costs::speed_factor`]).
+    pub mode_step_s: f64,
+    /// Wall time per 2D SPH particle (fluid and wall) and SPH step on one thread [s].
+    pub sph2_particle_step_s: f64,
+    /// Wall time per shallow-water cell and SSP-RK3 stage [s] (not calibrated: scaled by
+    /// [`Costs::speed_factor`]).
+    pub sw_cell_stage_s: f64,
+    /// Wall time per 3D SPH particle (fluid and kept wall) and SPH step on one thread [s].
+    pub sph3_particle_step_s: f64,
+    /// Speed-up of the SPH solver on two or more threads.
+    pub sph_two_thread_speedup: f64,
+    /// Memory per 2D SPH particle, fluid or wall [bytes], with room.
+    pub sph2_bytes_per_particle: f64,
+    /// Memory per 3D SPH particle [bytes], with room.
+    pub sph3_bytes_per_particle: f64,
+    /// Memory per coupling step [bytes]: the roll history kept for the summary and the
+    /// plot, with room.
+    pub step_bytes: f64,
+    /// Memory of the program itself [bytes].
+    pub base_memory_bytes: f64,
+    /// How each figure was measured, by field.
+    #[serde(rename = "_notes")]
+    pub notes: std::collections::BTreeMap<String, String>,
+}
+
+/// The shipped per-step costs ([`MACHINE_COSTS_JSON`]), read once. (The file is checked by
+/// the tests; a malformed one is a build mistake, so this panics on it.)
+pub fn shipped() -> &'static MachineCosts {
+    static COSTS: std::sync::OnceLock<MachineCosts> = std::sync::OnceLock::new();
+    COSTS.get_or_init(|| serde_json::from_str(MACHINE_COSTS_JSON).unwrap_or_else(|e| panic!("cases/data/machine_costs.json: {e}")))
+}
 
 /// What a run will cost.
 #[derive(Clone, Debug, Default)]
@@ -132,7 +140,7 @@ fn sph_particles(cfg: &slosh_fluid::SphConfig, dimension: u8, reach: Option<f64>
 }
 
 /// Estimates the cost of running `case` to `until` (or its end) with this machine's
-/// stored calibration, else the constants above ([`Costs::stored_or_constants`]).
+/// stored calibration, else the shipped costs ([`Costs::stored_or_constants`]).
 pub fn estimate(case: &Case, until: Option<f64>) -> Cost {
     estimate_with(case, until, &Costs::stored_or_constants())
 }
@@ -146,7 +154,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
     let sub = |name: &str| case.coupling.substeps.get(name).copied().unwrap_or(1) as f64;
     let mut c = Cost { span_s: span, coupling_steps: steps, costs_source: costs.source.clone(), ..Default::default() };
     let mut wall = steps * costs.coupling_step_s;
-    let mut memory = costs.base_memory_bytes + steps * MEMORY_PER_STEP;
+    let mut memory = costs.base_memory_bytes + steps * shipped().step_bytes;
     // The tables the run reads (mass motion, prescribed roll, moment, reference) are held
     // as numbers besides their text while read: about their size each (measured with
     // the SPHERIC record, read twice by the liquid cases).
@@ -210,7 +218,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
             }
         }
         Some(FluidConfig::LinearSloshing { modes, .. }) => {
-            wall += steps * sub("fluid") * *modes as f64 * COST_MODE_STEP_S * costs.speed_factor;
+            wall += steps * sub("fluid") * *modes as f64 * shipped().mode_step_s * costs.speed_factor;
         }
         Some(FluidConfig::ShallowWater { tank, cells, cfl, time_scheme, .. }) => {
             // The CFL step for shallow-water waves on the fill plus a 1 m/s flow,
@@ -218,7 +226,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
             let n = *cells as f64;
             let wave = (9.81 * tank.fill).sqrt() + 1.0;
             let sw_dt = (time_scheme.ssp_coefficient() * cfl * tank.length / n / wave).min(dt / sub("fluid"));
-            wall += (span / sw_dt).ceil() * 3.0 * n * COST_SW_CELL_STAGE_S * costs.speed_factor;
+            wall += (span / sw_dt).ceil() * 3.0 * n * shipped().sw_cell_stage_s * costs.speed_factor;
         }
         _ => wall += steps * sub("fluid") * costs.rk4_substep_s,
     }

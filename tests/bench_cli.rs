@@ -47,3 +47,18 @@ fn driven_rows_are_bit_identical_across_threads_and_pair_modes() {
     assert!(text.contains("| 2D comparison, h = 1.3 dx | 2 |") && text.contains("pairs_once"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The shipped per-step costs read as the code's former literals would (to the bit), say
+/// how each figure was measured, and are what an estimate without a calibration takes.
+#[test]
+fn shipped_costs_read_exactly_and_are_the_fallback() {
+    slosh_spheric9::numbers_read_exactly(slosh::limits::MACHINE_COSTS_JSON).unwrap();
+    let m = slosh::limits::shipped();
+    let fields: serde_json::Value = serde_json::from_str(slosh::limits::MACHINE_COSTS_JSON).unwrap();
+    for k in fields.as_object().unwrap().keys().filter(|k| !k.starts_with('_')) {
+        assert!(m.notes.contains_key(k), "no note for `{k}`");
+    }
+    let c = slosh::calibration::Costs::constants("test");
+    assert_eq!((c.coupling_step_s, c.sph2_particle_step_s[0], c.base_memory_bytes), (m.coupling_step_s, m.sph2_particle_step_s, m.base_memory_bytes));
+    assert!(c.source.contains("cases/data/machine_costs.json") && !c.calibrated, "{}", c.source);
+}

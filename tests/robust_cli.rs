@@ -559,7 +559,7 @@ fn check_estimates_from_this_machines_calibration() {
     let again = check_json(&two_d, cal.as_os_str());
     assert!(again["estimate"]["costs_from"].as_str().unwrap().contains("stored in"), "{again}");
     let fallback = check_json(&two_d, std::ffi::OsStr::new("none"));
-    assert!(fallback["estimate"]["costs_from"].as_str().unwrap().contains("stored constants of src/limits.rs"), "{fallback}");
+    assert!(fallback["estimate"]["costs_from"].as_str().unwrap().contains("shipped costs of cases/data/machine_costs.json"), "{fallback}");
     let text = slosh_with(&["check", two_d[0]], cal.as_os_str());
     assert!(String::from_utf8_lossy(&text.stdout).contains("per-step costs:   this machine's calibration"));
 
