@@ -10,7 +10,7 @@ use slosh_fluid::{LiquidSpec, Snapshots};
 use slosh_coupler::{CoSimulation, Component, Implicit, Scheme, System};
 use slosh_structure::{LinearRoll, MassMotion, PrescribedMotion, PrescribedRoll, Sinusoid, SphericRoll, Still, StructureComponent, TableColumns, Tabulated};
 
-use crate::case::{Case, FluidConfig, MassMotionConfig, PrescribedConfig, SchemeName, StructureConfig};
+use crate::case::{Case, FluidConfig, FmuSlot, MassMotionConfig, PrescribedConfig, SchemeName, StructureConfig};
 
 /// The instance name of the structure slot.
 pub const STRUCTURE: &str = "structure";
@@ -69,29 +69,33 @@ pub fn structure(case: &Case) -> Result<Box<dyn Component>> {
             .context("structure")?;
             Box::new(StructureComponent::new(STRUCTURE, model))
         }
-        StructureConfig::Fmu { file, parameters, logging, python } => {
-            let path = case.resolve(file);
-            let opts = slosh_fmu::ImportOptions { logging_on: *logging, python: python.as_ref().map(|p| case.resolve(p)) };
-            let mut fmu = slosh_fmu::FmuComponent::new(STRUCTURE, &path, &opts).context("structure")?;
-            for (name, value) in parameters {
-                fmu.set_parameter(name, value).with_context(|| format!("structure.parameters.{name}"))?;
-            }
-            Box::new(fmu)
-        }
+        StructureConfig::Fmu(slot) => Box::new(fmu(case, STRUCTURE, "structure", slot)?),
     })
+}
+
+/// Loads the FMU of the slot `field` (`structure`, `fluid`) as the instance `name`, with
+/// the case's parameters for it.
+fn fmu(case: &Case, name: &str, field: &str, slot: &FmuSlot) -> Result<slosh_fmu::FmuComponent> {
+    let path = case.resolve(&slot.file);
+    let opts = slosh_fmu::ImportOptions { logging_on: slot.logging, python: slot.python.as_ref().map(|p| case.resolve(p)) };
+    let mut fmu = slosh_fmu::FmuComponent::new(name, &path, &opts).context(field.to_string())?;
+    for (p, value) in &slot.parameters {
+        fmu.set_parameter(p, value).with_context(|| format!("{field}.parameters.{p}"))?;
+    }
+    Ok(fmu)
 }
 
 /// Initialises the structure alone, if it is an FMU (and so the fluid), at the case's start time with its
 /// start inputs, and frees it: what the FMU refuses from its parameters and files (a
 /// missing `mass_motion_file`, a bad value), the run would refuse at its start.
 pub fn initialize_fmu_alone(case: &Case) -> Result<()> {
-    if let StructureConfig::Fmu { .. } = &case.structure {
+    if let StructureConfig::Fmu(_) = &case.structure {
         let mut s = structure(case)?;
         s.enter_initialization(case.start_time)
             .and_then(|_| s.initialize(case.start_time))
             .context("structure: the FMU does not initialise with the case's parameters")?;
     }
-    if let Some(FluidConfig::Fmu { .. }) = &case.fluid {
+    if let Some(FluidConfig::Fmu(_)) = &case.fluid {
         if let Some(mut f) = fluid(case)? {
             f.enter_initialization(case.start_time)
                 .and_then(|_| f.initialize(case.start_time))
@@ -129,7 +133,7 @@ fn initial_phi(case: &Case) -> Result<f64> {
         StructureConfig::SphericRoll { initial, .. } | StructureConfig::LinearRoll { initial, .. } => initial.phi_deg.to_radians(),
         StructureConfig::Prescribed { motion } => prescribed_motion(case, motion)?.at(case.start_time)[0],
         // An FMU's start angle is its own business; the liquid is filled level with the tank.
-        StructureConfig::Fmu { .. } => 0.0,
+        StructureConfig::Fmu(_) => 0.0,
     })
 }
 
@@ -138,7 +142,7 @@ fn initial_phi(case: &Case) -> Result<f64> {
 /// FMU build their component from.
 pub fn liquid_spec(case: &Case) -> Result<Option<LiquidSpec>> {
     Ok(match &case.fluid {
-        None | Some(FluidConfig::Table { .. }) | Some(FluidConfig::Fmu { .. }) => None,
+        None | Some(FluidConfig::Table { .. }) | Some(FluidConfig::Fmu(_)) => None,
         Some(f @ FluidConfig::Sph { settling_time, threads, moment, dimension, wall_reach, .. }) => {
             let mut config = f.sph_config()?;
             config.phi_fill = initial_phi(case)?;
@@ -174,15 +178,7 @@ pub fn fluid_in(case: &Case, out: Option<&std::path::Path>) -> Result<Option<Box
             let t = data.pop().unwrap_or_default();
             Some(Box::new(SignalTable::new(FLUID, t, vec![(interface::Q_FLUID.name.into(), q)])?))
         }
-        Some(FluidConfig::Fmu { file, parameters, logging, python }) => {
-            let path = case.resolve(file);
-            let opts = slosh_fmu::ImportOptions { logging_on: *logging, python: python.as_ref().map(|p| case.resolve(p)) };
-            let mut fmu = slosh_fmu::FmuComponent::new(FLUID, &path, &opts).context("fluid")?;
-            for (name, value) in parameters {
-                fmu.set_parameter(name, value).with_context(|| format!("fluid.parameters.{name}"))?;
-            }
-            Some(Box::new(fmu))
-        }
+        Some(FluidConfig::Fmu(slot)) => Some(Box::new(fmu(case, FLUID, "fluid", slot)?)),
         _ => None,
     })
 }
@@ -327,11 +323,11 @@ pub fn input_derivative_notes(case: &Case, sim: &CoSimulation) -> Vec<String> {
     let mut notes = Vec::new();
     let slots = [
         (STRUCTURE, match &case.structure {
-            StructureConfig::Fmu { file, .. } => Some(file),
+            StructureConfig::Fmu(slot) => Some(&slot.file),
             _ => None,
         }),
         (FLUID, match &case.fluid {
-            Some(FluidConfig::Fmu { file, .. }) => Some(file),
+            Some(FluidConfig::Fmu(slot)) => Some(&slot.file),
             _ => None,
         }),
     ];

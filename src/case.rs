@@ -186,20 +186,25 @@ pub enum StructureConfig {
     },
     /// An FMI 2.0 or 3.0 co-simulation FMU (for instance one made by `slosh fmu export`, or
     /// by PythonFMU), with its variables connected by name.
-    Fmu {
-        /// The `.fmu` file.
-        file: PathBuf,
-        /// Values for its variables by name, set before initialisation: numbers for
-        /// reals, integers and enumerations, booleans, strings.
-        #[serde(default)]
-        parameters: std::collections::BTreeMap<String, slosh_fmu::ParamValue>,
-        /// Pass `loggingOn` to the FMU.
-        #[serde(default)]
-        logging: bool,
-        /// The Python whose libpython a PythonFMU-built FMU needs [default: $SLOSH_PYTHON, else python3].
-        #[serde(default)]
-        python: Option<PathBuf>,
-    },
+    Fmu(FmuSlot),
+}
+
+/// An FMU in a slot (`structure` or `fluid` with `"model": "fmu"`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FmuSlot {
+    /// The `.fmu` file.
+    pub file: PathBuf,
+    /// Values for its variables by name, set before initialisation: numbers for
+    /// reals, integers and enumerations, booleans, strings.
+    #[serde(default)]
+    pub parameters: std::collections::BTreeMap<String, slosh_fmu::ParamValue>,
+    /// Pass `loggingOn` to the FMU.
+    #[serde(default)]
+    pub logging: bool,
+    /// The Python whose libpython a PythonFMU-built FMU needs [default: $SLOSH_PYTHON, else python3].
+    #[serde(default)]
+    pub python: Option<PathBuf>,
 }
 
 /// A prescribed roll law.
@@ -693,20 +698,7 @@ pub enum FluidConfig {
     /// `slosh fmu export --slot fluid`), with its variables connected by name: by default
     /// its output `Q_fluid` to the structure and the structure's outputs to its inputs of
     /// the same names (`phi`, `phi_dot`, `phi_ddot`).
-    Fmu {
-        /// The `.fmu` file.
-        file: PathBuf,
-        /// Values for its variables by name, set before initialisation: numbers for
-        /// reals, integers and enumerations, booleans, strings.
-        #[serde(default)]
-        parameters: std::collections::BTreeMap<String, slosh_fmu::ParamValue>,
-        /// Pass `loggingOn` to the FMU.
-        #[serde(default)]
-        logging: bool,
-        /// The Python whose libpython a PythonFMU-built FMU needs [default: $SLOSH_PYTHON, else python3].
-        #[serde(default)]
-        python: Option<PathBuf>,
-    },
+    Fmu(FmuSlot),
 }
 
 fn d_sw_cells() -> usize {
@@ -953,9 +945,9 @@ impl Case {
                 check("structure.initial.phi_deg", initial.phi_deg, true, "")?;
                 check("structure.initial.phi_dot_deg_s", initial.phi_dot_deg_s, true, "")?;
             }
-            StructureConfig::Fmu { file, .. } => self.check_file("structure.file", file)?,
+            StructureConfig::Fmu(FmuSlot { file, .. }) => self.check_file("structure.file", file)?,
         }
-        if let Some(FluidConfig::Table { file, .. } | FluidConfig::Fmu { file, .. }) = &self.fluid {
+        if let Some(FluidConfig::Table { file, .. } | FluidConfig::Fmu(FmuSlot { file, .. })) = &self.fluid {
             self.check_file("fluid.file", file)?;
         }
         if let Some(f @ FluidConfig::RigidLiquid { .. }) = &self.fluid {

@@ -87,13 +87,13 @@ pub fn run_label(case: &crate::case::Case) -> String {
         Some(FluidConfig::ShallowWater { liquid: l, cells, .. }) => format!("{}, shallow water ({cells} cells)", liquid(l)),
         Some(FluidConfig::RigidLiquid { .. }) => "rigid liquid".to_string(),
         Some(FluidConfig::Table { .. }) => "moment from a table".to_string(),
-        Some(FluidConfig::Fmu { .. }) => "liquid FMU".to_string(),
+        Some(FluidConfig::Fmu(_)) => "liquid FMU".to_string(),
     };
     let structure = match &case.structure {
         StructureConfig::SphericRoll { .. } => "",
         StructureConfig::LinearRoll { .. } => ", linear roll",
         StructureConfig::Prescribed { .. } => ", prescribed roll",
-        StructureConfig::Fmu { .. } => ", roll FMU",
+        StructureConfig::Fmu(_) => ", roll FMU",
     };
     format!("simulated: {fluid}{structure}")
 }

@@ -33,7 +33,7 @@ fn structure_inertia(case: &mut Case) -> Result<&mut f64> {
         StructureConfig::SphericRoll { params, .. } => Ok(&mut params.i0),
         StructureConfig::LinearRoll { params, .. } => Ok(&mut params.inertia),
         StructureConfig::Prescribed { .. } => bail!("a prescribed roll motion has no inertia to sweep"),
-        StructureConfig::Fmu { .. } => bail!(
+        StructureConfig::Fmu(_) => bail!(
             "this sweep scales a built-in structure's inertia; for an FMU sweep its parameter instead (--param structure.<name>)"
         ),
     }
@@ -84,8 +84,8 @@ pub fn apply(base: &Case, param: &str, value: &str) -> Result<Case> {
         p if p.starts_with("structure.") => {
             let name = &p["structure.".len()..];
             let v = number(value)?;
-            if let StructureConfig::Fmu { parameters, .. } = &mut c.structure {
-                parameters.insert(name.to_string(), slosh_fmu::ParamValue::Number(v));
+            if let StructureConfig::Fmu(slot) = &mut c.structure {
+                slot.parameters.insert(name.to_string(), slosh_fmu::ParamValue::Number(v));
                 c.validate().with_context(|| format!("{param} = {value}"))?;
                 return Ok(c);
             }
