@@ -63,8 +63,8 @@ pub fn independent_empty_tank(t_end: f64, k_df: f64) -> Vec<(f64, f64)> {
 pub fn independent_empty_tank_with(t_end: f64, k_df: f64, b: f64) -> Vec<(f64, f64)> {
     let c = columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "xi_m", "dxi_dt_m_s"]);
     let (tt, xi, xd) = (&c[0], &c[1], &c[2]);
-    let b = slosh_spheric9::data();
-    let (i0, m, s_g, g) = (b.rig.i0, b.rig.m, b.rig.s_g, b.gravity);
+    let data = slosh_spheric9::data();
+    let (i0, m, s_g, g) = (data.rig.i0, data.rig.m, data.rig.s_g, data.gravity);
     let h = 1e-5;
     let n = (t_end / h).round() as usize;
     let dt_table = tt[1] - tt[0];
