@@ -1,6 +1,6 @@
 //! The standard 2D tank solver assembled from the default parts.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{SVector, Vector2, Vector3};
 
 use crate::adami2012::Adami2012;
 use crate::depth_friction::{coefficients, first_sloshing_frequency, DepthFriction};
@@ -20,6 +20,14 @@ use crate::eos::EquationOfState;
 /// diffusion, Morris laminar (+ optional Monaghan) viscosity, Adami et al. (2012)
 /// walls, symplectic time stepping.
 pub type TankSph = Solver<2, WendlandC2<2>, Tait, Fourtakas2019, Morris1997, Adami2012, Symplectic>;
+
+/// The fluid particles of a fill: positions, depths below the free surface \[m\] and the
+/// mass of each \[kg\].
+struct Fill<const D: usize> {
+    x: Vec<SVector<f64, D>>,
+    depth: Vec<f64>,
+    mass: f64,
+}
 
 /// Everything that defines a 2D tank run.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -265,20 +273,44 @@ impl SphConfig {
         if self.periodic_z {
             return Err(bad("periodic_z", 1.0, "is a 3D set-up (the 2D tank has no z)"));
         }
-        let h = self.h();
-        let eos = Tait::new(self.rho0, self.c0);
         let (x, depth) = fill_column(&self.tank, self.dx, self.fill, self.phi_fill, self.fill_width);
-        let rho: Vec<f64> = depth.iter().map(|d| eos.density(self.rho0 * self.gravity * d)).collect();
         // Mass from the exact area, so the liquid's weight is exact.
         let width = self.fill_width.unwrap_or(self.tank.length);
         let mass = self.rho0 * width * self.fill / x.len() as f64;
-        let layers = (2.0 * h / self.dx - 1e-9).ceil() as usize;
+        let layers = self.wall_layers();
         let (wx, wv) = if self.periodic_x { channel_walls(&self.tank, self.dx, layers) } else { wall_particles(&self.tank, self.dx, layers) };
+        let wx: Vec<Vector2<f64>> = wx;
+        let period = [if self.periodic_x { self.tank.length } else { 0.0 }, 0.0, 0.0];
+        let lattice = laplacian_lattice_moment(self.h(), self.dx);
+        self.assemble(Fill { x, depth, mass }, (wx, wv), lattice, period, self.depth_friction_coefficients(), f64::INFINITY, kin)
+    }
+
+    /// Layers of wall particles: enough for the kernel's support, ceil(2h/dx).
+    fn wall_layers(&self) -> usize {
+        (2.0 * self.h() / self.dx - 1e-9).ceil() as usize
+    }
+
+    /// The solver of either dimension from its fluid and wall particles: the parts (the
+    /// Laplacian's viscosity divided by the `lattice` moment of the dimension's lattice)
+    /// and the settings of this configuration, the fluid's density hydrostatic.
+    fn assemble<const D: usize>(
+        &self,
+        fill: Fill<D>,
+        walls: (Vec<SVector<f64, D>>, Vec<f64>),
+        lattice: f64,
+        period: [f64; 3],
+        depth_friction: [f64; 2],
+        reach: f64,
+        kin: Kinematics,
+    ) -> Result<TankSphD<D>, FluidError> {
+        let h = self.h();
+        let eos = Tait::new(self.rho0, self.c0);
+        let rho: Vec<f64> = fill.depth.iter().map(|d| eos.density(self.rho0 * self.gravity * d)).collect();
         let parts = Parts {
-            kernel: WendlandC2::<2>::new(h),
+            kernel: WendlandC2::<D>::new(h),
             eos,
             diffusion: Fourtakas2019::new(self.delta, h, self.c0, self.rho0),
-            viscosity: Morris1997::new(self.nu / laplacian_lattice_moment(h, self.dx), h, self.alpha, self.c0),
+            viscosity: Morris1997::new(self.nu / lattice, h, self.alpha, self.c0),
             wall: Adami2012,
             integrator: Symplectic,
         };
@@ -290,15 +322,13 @@ impl SphConfig {
             cfl: self.cfl,
             skin: self.skin_ratio * 2.0 * h,
             fixed_dt: self.fixed_dt,
-            period: [if self.periodic_x { self.tank.length } else { 0.0 }, 0.0, 0.0],
+            period,
             extra_body: self.extra_body,
             body_oscillation: [0.0, 0.0],
-            depth_friction: self.depth_friction_coefficients(),
-            reach: f64::INFINITY,
+            depth_friction,
+            reach,
         };
-        let fluid = Particles::<2>::new(x, rho, mass);
-        let wx: Vec<Vector2<f64>> = wx;
-        Solver::new(parts, set, fluid, wx, wv, kin)
+        Solver::new(parts, set, Particles::<D>::new(fill.x, rho, fill.mass), walls.0, walls.1, kin)
     }
 
     /// Checks what the 3D tank cannot have on top of [`Self::validate`]: the front and
@@ -346,44 +376,19 @@ impl SphConfig {
     /// is periodic along z with the period `depth` (free-slip front and back).
     pub fn build_3d(&self, kin: Kinematics, reach: Option<f64>) -> Result<TankSphD<3>, FluidError> {
         self.validate_3d(reach)?;
-        let h = self.h();
-        let eos = Tait::new(self.rho0, self.c0);
         let (x, depth) = fill_box(&self.tank, self.depth, self.dx, self.fill, self.phi_fill);
-        let rho: Vec<f64> = depth.iter().map(|d| eos.density(self.rho0 * self.gravity * d)).collect();
         let mass = self.rho0 * self.tank.length * self.fill * self.depth / x.len() as f64;
-        let layers = (2.0 * h / self.dx - 1e-9).ceil() as usize;
-        let kernel = WendlandC2::<3>::new(h);
+        let layers = self.wall_layers();
         use crate::kernel::Kernel;
-        let reach_cut = reach.map(|r| (r, kernel.support()));
+        let reach_cut = reach.map(|r| (r, WendlandC2::<3>::new(self.h()).support()));
         let (wx, wv) = if self.periodic_z {
             box_wall_particles_periodic_z(&self.tank, self.depth, self.dx, layers, reach_cut)
         } else {
             box_wall_particles(&self.tank, self.depth, self.dx, layers, reach_cut)
         };
-        let parts = Parts {
-            kernel,
-            eos,
-            diffusion: Fourtakas2019::new(self.delta, h, self.c0, self.rho0),
-            viscosity: Morris1997::new(self.nu / laplacian_lattice_moment_3d(h, self.dx), h, self.alpha, self.c0),
-            wall: Adami2012,
-            integrator: Symplectic,
-        };
-        let set = Settings {
-            tank: self.tank,
-            dx: self.dx,
-            gravity: self.gravity,
-            depth: self.depth,
-            cfl: self.cfl,
-            skin: self.skin_ratio * 2.0 * h,
-            fixed_dt: self.fixed_dt,
-            period: [0.0, 0.0, if self.periodic_z { self.depth } else { 0.0 }],
-            extra_body: self.extra_body,
-            body_oscillation: [0.0, 0.0],
-            depth_friction: [0.0, 0.0],
-            reach: reach.unwrap_or(f64::INFINITY),
-        };
-        let fluid = Particles::<3>::new(x, rho, mass);
         let wx: Vec<Vector3<f64>> = wx;
-        Solver::new(parts, set, fluid, wx, wv, kin)
+        let period = [0.0, 0.0, if self.periodic_z { self.depth } else { 0.0 }];
+        let lattice = laplacian_lattice_moment_3d(self.h(), self.dx);
+        self.assemble(Fill { x, depth, mass }, (wx, wv), lattice, period, [0.0, 0.0], reach.unwrap_or(f64::INFINITY), kin)
     }
 }
