@@ -78,9 +78,29 @@ pub enum FluidError {
         /// Its value.
         value: f64,
     },
-    /// A liquid model refused a setting or a parameter (the message names it).
+    /// A liquid model refused a setting or a parameter value (the message names it).
     #[error("{0}")]
     Invalid(String),
+    /// A variable that is not a settable parameter of the liquid.
+    #[error("variable {index} of the {model} liquid is not a settable parameter")]
+    NotAParameter {
+        /// The liquid model's name.
+        model: &'static str,
+        /// The variable's index.
+        index: usize,
+    },
+    /// An SPH tank of a dimension other than 2 or 3.
+    #[error("dimension {0} is neither 2 nor 3")]
+    BadDimension(u8),
+    /// The solver's thread pool could not be started.
+    #[error("cannot start {threads} solver threads: {source}")]
+    Threads {
+        /// The threads asked for.
+        threads: usize,
+        /// The cause.
+        #[source]
+        source: rayon::ThreadPoolBuildError,
+    },
     /// A value became non-finite or a step failed in a model without particles.
     #[error("at t = {time} s {message}")]
     StepFailed {

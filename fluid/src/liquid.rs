@@ -113,7 +113,7 @@ pub trait Liquid: Send {
     /// Sets parameter `index` before initialisation; models without parameters refuse.
     fn set_parameter(&mut self, index: usize, value: f64) -> Result<(), FluidError> {
         let _ = value;
-        Err(FluidError::Invalid(format!("variable {index} of the {} liquid is not a settable parameter", self.model_name())))
+        Err(FluidError::NotAParameter { model: self.model_name(), index })
     }
 
     /// Whether the model follows the kinematics' rates within a step; a model that does

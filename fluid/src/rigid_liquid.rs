@@ -131,7 +131,7 @@ impl Liquid for RigidLiquid {
             2 => p.com_x = value,
             3 => p.com_y = value,
             4 => p.g = value,
-            _ => return Err(FluidError::Invalid(format!("the rigid liquid has no parameter {index}"))),
+            _ => return Err(FluidError::NotAParameter { model: self.model_name(), index }),
         }
         p.validate().map_err(FluidError::Invalid)?;
         self.params = p;

@@ -79,7 +79,7 @@ impl LiquidSpec {
                         let liquid = SphLiquid::new(solver, *threads, *settling_time, snapshots).map_err(fail)?;
                         Box::new(LiquidComponent::new(name, liquid).with_step_mean_moment(*step_mean_moment)?)
                     }
-                    d => return Err(fail(FluidError::Invalid(format!("dimension {d} is neither 2 nor 3")))),
+                    d => return Err(fail(FluidError::BadDimension(*d))),
                 }
             }
             LiquidSpec::LinearSloshing(p) => Box::new(LiquidComponent::new(name, LinearSloshingLiquid::new(*p).map_err(fail)?)),

@@ -81,7 +81,7 @@ impl<const D: usize> SphLiquid<D> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .build()
-            .map_err(|e| FluidError::Invalid(format!("cannot start {threads} solver threads: {e}")))?;
+            .map_err(|source| FluidError::Threads { threads, source })?;
         Ok(Self { solver, pool: Arc::new(pool), settle, settled: settle <= 0.0, snapshots, next_snapshot: f64::INFINITY, snapshot_index: 0, snapshot_times: Vec::new() })
     }
 
