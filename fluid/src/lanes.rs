@@ -32,6 +32,10 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn from_lanes(f: impl Fn(usize) -> f64) -> Self;
     /// Lane l.
     fn lane(self, l: usize) -> f64;
+    /// The lanes as an array (lanes past `WIDTH` zero): taken once before a loop over
+    /// the lanes, so that the loop reads memory rather than extracting from a register
+    /// on every pass.
+    fn to_lanes(self) -> [f64; 4];
     /// The square root of every lane.
     fn sqrt(self) -> Self;
     /// Every lane rounded half away from zero ([`f64::round`]).
@@ -60,6 +64,10 @@ impl Real for f64 {
     #[inline(always)]
     fn lane(self, _l: usize) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn to_lanes(self) -> [f64; 4] {
+        [self, 0.0, 0.0, 0.0]
     }
     #[inline(always)]
     fn sqrt(self) -> f64 {
@@ -141,6 +149,10 @@ impl Real for F4 {
     #[inline(always)]
     fn lane(self, l: usize) -> f64 {
         self.0[l]
+    }
+    #[inline(always)]
+    fn to_lanes(self) -> [f64; 4] {
+        self.0
     }
     #[inline(always)]
     fn sqrt(self) -> F4 {

@@ -167,13 +167,30 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
 
     #[inline(always)]
     fn fluid_body<T: Real, const P: bool>(&self, i: usize, js: &[u32], a: &mut SVector<f64, D>, d: &mut f64) {
-        let (xi, ri, pi) = (self.x[i], T::splat(self.rho[i]), T::splat(self.p[i]));
-        let (vi, bi): ([T; D], [T; D]) = (splat_vec(&self.v[i]), splat_vec(&self.bodies[i]));
-        let (m, s2) = (T::splat(self.m), T::splat(self.s2));
+        let (xi, vi_, bi_, ri_, pi_) = (self.x[i], self.v[i], self.bodies[i], self.rho[i], self.p[i]);
         for block in js.chunks(T::WIDTH) {
-            let idx = lanes_of(block);
-            let (xj, vj) = (Self::load_vec::<T>(self.x, &idx), Self::load_vec::<T>(self.v, &idx));
-            let (rj, pj, volj) = (Self::load::<T>(self.rho, &idx), Self::load::<T>(self.p, &idx), Self::load::<T>(self.vol, &idx));
+            // Particle i's values held in every lane, broadcast in the loop: hoisted, they
+            // would hold registers the block's terms need (and spill them).
+            let (ri, pi, m, s2) = (T::splat(ri_), T::splat(pi_), T::splat(self.m), T::splat(self.s2));
+            let (vi, bi): ([T; D], [T; D]) = (splat_vec(&vi_), splat_vec(&bi_));
+            // The block's neighbours into lanes, all arrays in one pass over the lanes.
+            let n = block.len();
+            let mut xl = [[0.0; 4]; D];
+            let mut vl = [[0.0; 4]; D];
+            let (mut rl, mut pl, mut voll) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            for l in 0..T::WIDTH {
+                let j = block[l.min(n - 1)] as usize;
+                for k in 0..D {
+                    xl[k][l] = self.x[j][k];
+                    vl[k][l] = self.v[j][k];
+                }
+                rl[l] = self.rho[j];
+                pl[l] = self.p[j];
+                voll[l] = self.vol[j];
+            }
+            let xj: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| xl[k][l]));
+            let vj: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| vl[k][l]));
+            let (rj, pj, volj) = (T::from_lanes(|l| rl[l]), T::from_lanes(|l| pl[l]), T::from_lanes(|l| voll[l]));
             let r = self.separation::<T, P>(&xi, &xj);
             let r2 = dot(&r, &r);
             let beyond = r2.ge(s2);
@@ -184,14 +201,15 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
             let vij = sub(&vi, &vj);
             let tp = pressure(m, pi, pj, ri, rj, f, &r);
             let (td, tv) = one_sided(self.diff, self.visc, m, f, &r, r2, &vij, ri, rj, volj, &bi);
+            let (tp, td, tv): ([[f64; 4]; D], [f64; 4], [[f64; 4]; D]) = (tp.map(T::to_lanes), td.to_lanes(), tv.map(T::to_lanes));
             for l in 0..block.len() {
                 if !T::holds(beyond, l) {
                     for k in 0..D {
-                        a[k] -= tp[k].lane(l);
+                        a[k] -= tp[k][l];
                     }
-                    *d += td.lane(l);
+                    *d += td[l];
                     for k in 0..D {
-                        a[k] += tv[k].lane(l);
+                        a[k] += tv[k][l];
                     }
                 }
             }
@@ -213,12 +231,29 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
 
     #[inline(always)]
     fn walls_body<T: Real, const P: bool>(&self, i: usize, ws: &[u32], states: &[WallState<D>], a: &mut SVector<f64, D>, d: &mut f64, q: &mut f64) {
-        let (xi, ri, pi) = (self.x[i], T::splat(self.rho[i]), T::splat(self.p[i]));
-        let vi: [T; D] = splat_vec(&self.v[i]);
-        let s2 = T::splat(self.s2);
+        let (xi, vi_, ri_, pi_) = (self.x[i], self.v[i], self.rho[i], self.p[i]);
         for block in ws.chunks(T::WIDTH) {
-            let idx = lanes_of(block);
-            let xw = Self::load_vec::<T>(self.walls_x, &idx);
+            // Broadcast in the loop, as in the fluid gather.
+            let (ri, pi, s2) = (T::splat(ri_), T::splat(pi_), T::splat(self.s2));
+            let vi: [T; D] = splat_vec(&vi_);
+            let n = block.len();
+            let mut xl = [[0.0; 4]; D];
+            let mut vl = [[0.0; 4]; D];
+            let (mut rl, mut pl, mut voll) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            for l in 0..T::WIDTH {
+                let w = block[l.min(n - 1)] as usize;
+                let st = &states[w];
+                for k in 0..D {
+                    xl[k][l] = self.walls_x[w][k];
+                    vl[k][l] = st.v[k];
+                }
+                rl[l] = st.rho;
+                pl[l] = st.p;
+                voll[l] = self.walls_vol[w];
+            }
+            let xw: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| xl[k][l]));
+            let vw: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| vl[k][l]));
+            let (rw, pw, volw) = (T::from_lanes(|l| rl[l]), T::from_lanes(|l| pl[l]), T::from_lanes(|l| voll[l]));
             let r = self.separation::<T, P>(&xi, &xw);
             let r2 = dot(&r, &r);
             let beyond = r2.ge(s2);
@@ -226,19 +261,17 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
                 continue;
             }
             let f = self.kernel.grad_factor_of(r2.sqrt());
-            let st: [&WallState<D>; 4] = std::array::from_fn(|l| &states[idx[l]]);
-            let vw: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| st[l].v[k]));
-            let (rw, pw, volw) = (T::from_lanes(|l| st[l].rho), T::from_lanes(|l| st[l].p), Self::load::<T>(self.walls_vol, &idx));
             let (td, ta) = from_wall(self.visc, f, &r, r2, &vi, ri, pi, pw, rw, &vw, volw);
             // The wall feels -m a_w at x_w.
             let tq = xw[0] * ta[1] - xw[1] * ta[0];
+            let (td, ta, tq): ([f64; 4], [[f64; 4]; D], [f64; 4]) = (td.to_lanes(), ta.map(T::to_lanes), tq.to_lanes());
             for l in 0..block.len() {
                 if !T::holds(beyond, l) {
-                    *d += td.lane(l);
+                    *d += td[l];
                     for k in 0..D {
-                        a[k] += ta[k].lane(l);
+                        a[k] += ta[k][l];
                     }
-                    *q -= tq.lane(l);
+                    *q -= tq[l];
                 }
             }
         }
@@ -275,13 +308,14 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
             let tr = scale(&r, rf * wk);
             let vf = Self::load_vec::<T>(self.v, &idx);
             let tvw = scale(&vf, wk);
+            let (tw, tpw, tr, tvw): ([f64; 4], [f64; 4], [[f64; 4]; D], [[f64; 4]; D]) = (wk.to_lanes(), tpw.to_lanes(), tr.map(T::to_lanes), tvw.map(T::to_lanes));
             for l in 0..block.len() {
                 if !T::holds(beyond, l) {
-                    s.w += wk.lane(l);
-                    s.pw += tpw.lane(l);
+                    s.w += tw[l];
+                    s.pw += tpw[l];
                     for k in 0..D {
-                        s.rho_r[k] += tr[k].lane(l);
-                        s.vw[k] += tvw[k].lane(l);
+                        s.rho_r[k] += tr[k][l];
+                        s.vw[k] += tvw[k][l];
                     }
                 }
             }

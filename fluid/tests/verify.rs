@@ -1,11 +1,16 @@
 //! Verification of the solver against exact figures (run coarse, in release).
 
-use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig};
+use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, SphTimeScheme};
 
 /// Hydrostatic tank at rest (SPHERIC tank, 92 mm of water, level), `across` particles
 /// across the depth, after a damped settling of `duration` seconds (`Solver::settle`).
 fn settled_tank(across: f64, duration: f64) -> (SphConfig, slosh_fluid::TankSph) {
-    let cfg = SphConfig { dx: 0.092 / across, ..Default::default() };
+    settled_tank_with(across, duration, SphTimeScheme::Symplectic)
+}
+
+/// [`settled_tank`] with the time scheme given.
+fn settled_tank_with(across: f64, duration: f64, time_scheme: SphTimeScheme) -> (SphConfig, slosh_fluid::TankSph) {
+    let cfg = SphConfig { dx: 0.092 / across, time_scheme, ..Default::default() };
     let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
     s.settle(0.0, duration).unwrap();
     (cfg, s)
@@ -32,7 +37,18 @@ fn bottom_pressure(cfg: &SphConfig, s: &slosh_fluid::TankSph) -> f64 {
 /// fraction of rho g dx; see the 1% check below at the required figure).
 #[test]
 fn hydrostatic_tank_surface_level_and_pressure() {
-    let (cfg, mut s) = settled_tank(10.0, 1.0);
+    hydrostatic_surface_level_and_pressure(SphTimeScheme::Symplectic);
+}
+
+/// [`hydrostatic_tank_surface_level_and_pressure`] with one force evaluation per step
+/// ([`SphTimeScheme::Pec`]), to the same bounds.
+#[test]
+fn hydrostatic_tank_surface_level_and_pressure_pec() {
+    hydrostatic_surface_level_and_pressure(SphTimeScheme::Pec);
+}
+
+fn hydrostatic_surface_level_and_pressure(scheme: SphTimeScheme) {
+    let (cfg, mut s) = settled_tank_with(10.0, 1.0, scheme);
     s.advance_to(5.0).unwrap();
     let (rho, g, h) = (cfg.rho0, cfg.gravity, cfg.fill);
     let p = bottom_pressure(&cfg, &s);
@@ -224,11 +240,15 @@ fn bad_settings_are_refused_by_name() {
 /// filling settled at 2 deg, released with the tank held level; the first period from the
 /// zero crossings of the centre of mass. Returns (period, linear theory's T_1).
 fn first_sloshing_period(across: f64) -> (f64, f64) {
+    first_sloshing_period_with(across, SphTimeScheme::Symplectic)
+}
+
+fn first_sloshing_period_with(across: f64, time_scheme: SphTimeScheme) -> (f64, f64) {
     let tank = slosh_reference::sloshing::SloshingTank::spheric9();
     let (h, t1) = (tank.fill, tank.period(1));
     assert!((t1 - 1.927).abs() < 1e-3);
     let phi = 2f64.to_radians();
-    let cfg = SphConfig { dx: h / across, phi_fill: phi, ..Default::default() };
+    let cfg = SphConfig { dx: h / across, phi_fill: phi, time_scheme, ..Default::default() };
     let mut s = cfg.build(Kinematics::held(0.0, phi, 0.0, 0.0)).unwrap();
     s.settle(phi, 1.0).unwrap();
     s.set_kinematics([0.0; 3], [0.0; 3]).unwrap();
@@ -248,7 +268,7 @@ fn first_sloshing_period(across: f64) -> (f64, f64) {
     }
     assert!(cross.len() >= 3, "{cross:?}");
     let period = cross[2] - cross[0];
-    eprintln!("first sloshing period, {across} across: {period:.4} s vs {t1:.4} s ({:+.2}%)", 100.0 * (period - t1) / t1);
+    eprintln!("first sloshing period, {across} across, {time_scheme:?}: {period:.4} s vs {t1:.4} s ({:+.2}%)", 100.0 * (period - t1) / t1);
     (period, t1)
 }
 
@@ -273,6 +293,17 @@ fn first_sloshing_mode_period_coarse() {
     assert!(((period - t1) / t1).abs() < 0.01, "period {period} s vs {t1} s");
 }
 
+/// [`first_sloshing_mode_period_coarse`] with one force evaluation per step
+/// ([`SphTimeScheme::Pec`]): within 1% of T_1, and within 0.3% of the two-evaluation
+/// scheme's period.
+#[test]
+fn first_sloshing_mode_period_coarse_pec() {
+    let (period, t1) = first_sloshing_period_with(10.0, SphTimeScheme::Pec);
+    assert!(((period - t1) / t1).abs() < 0.01, "period {period} s vs {t1} s");
+    let (sym, _) = first_sloshing_period(10.0);
+    assert!(((period - sym) / sym).abs() < 0.003, "PEC {period} s vs symplectic {sym} s");
+}
+
 /// Dam break: a water column a = 0.146 m wide and 2a high against the left wall of a
 /// tank 4a long (Koshizuka & Oka's geometry), released at once. The surge front Z = z/a
 /// (z: the edge of the furthest particle, from the left wall) against T = t sqrt(2 g / a)
@@ -295,6 +326,17 @@ fn first_sloshing_mode_period_coarse() {
 /// between Z = 1.9 and 3.0 their front runs at dZ/dT = 0.94, Martin & Moyce's at 1.15.
 #[test]
 fn dam_break_front_follows_the_experiment() {
+    dam_break(SphTimeScheme::Symplectic);
+}
+
+/// [`dam_break_front_follows_the_experiment`] with one force evaluation per step
+/// ([`SphTimeScheme::Pec`]), to the same bounds.
+#[test]
+fn dam_break_front_follows_the_experiment_pec() {
+    dam_break(SphTimeScheme::Pec);
+}
+
+fn dam_break(time_scheme: SphTimeScheme) {
     // (T, Z): Martin & Moyce, a = 2.25 in, n^2 = 2, up to the far wall.
     let mm = slosh_reference::experiments::MARTIN_MOYCE_1952_FRONT;
     let ko = slosh_reference::experiments::KOSHIZUKA_OKA_1996_FRONT;
@@ -307,6 +349,7 @@ fn dam_break_front_follows_the_experiment() {
         dx: a / 25.0,
         c0: 10.0 * (2.0 * g * 2.0 * a).sqrt(),
         depth: 1.0,
+        time_scheme,
         ..Default::default()
     };
     let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
@@ -353,7 +396,7 @@ fn dam_break_front_follows_the_experiment() {
         report.push(format!("T {tt}: Z {z:.3} vs {z_ref} ({:+.1}%)", 100.0 * err));
         worst = worst.max(err.abs());
     }
-    eprintln!("dam break vs Martin & Moyce with the time offset dT = {dt:.3}: {}", report.join("; "));
+    eprintln!("dam break ({time_scheme:?}) vs Martin & Moyce with the time offset dT = {dt:.3}: {}", report.join("; "));
     assert!((0.0..=0.4).contains(&dt), "time offset {dt}");
     assert!(worst < 0.05, "{}", report.join("; "));
 }
@@ -366,6 +409,17 @@ fn dam_break_front_follows_the_experiment() {
 /// during the start-up (t = 0.1 s) and at steady state (t = 1 s).
 #[test]
 fn poiseuille_start_up_at_glycerin_viscosity() {
+    poiseuille(SphTimeScheme::Symplectic);
+}
+
+/// [`poiseuille_start_up_at_glycerin_viscosity`] with one force evaluation per step
+/// ([`SphTimeScheme::Pec`]), to the same bounds.
+#[test]
+fn poiseuille_start_up_at_glycerin_viscosity_pec() {
+    poiseuille(SphTimeScheme::Pec);
+}
+
+fn poiseuille(time_scheme: SphTimeScheme) {
     let (hh, nu, umax) = (0.02f64, 7.4e-4f64, 0.01f64);
     let f = 8.0 * nu * umax / (hh * hh);
     let cfg = SphConfig {
@@ -380,6 +434,7 @@ fn poiseuille_start_up_at_glycerin_viscosity() {
         c0: 1.0,
         alpha: 0.0,
         depth: 1.0,
+        time_scheme,
         ..Default::default()
     };
     let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
@@ -393,7 +448,7 @@ fn poiseuille_start_up_at_glycerin_viscosity() {
             worst = worst.max(e).max(v.y.abs() / umax);
         }
         let centre = exact(0.5 * hh, t);
-        eprintln!("Poiseuille t = {t} s: centre-line exact {centre:.5} m/s, worst particle error {:.2}% of u_max", 100.0 * worst);
+        eprintln!("Poiseuille ({time_scheme:?}) t = {t} s: centre-line exact {centre:.5} m/s, worst particle error {:.2}% of u_max", 100.0 * worst);
         assert!(worst < 0.01, "t = {t} s: worst velocity error {:.2}% of u_max", 100.0 * worst);
     }
 }

@@ -2,7 +2,7 @@
 //! 62 mm apart) against independent references, at coarse resolution (8 particles
 //! across the 92 mm fill, h = 1.6 dx), in release.
 
-use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, TankSphD};
+use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, SphTimeScheme, TankSphD};
 
 /// The coarsest resolution the set-up accepts: 8 particles across the fill.
 fn coarse() -> SphConfig {
@@ -156,8 +156,12 @@ fn hydrostatic_tank_at_rest_3d() {
 /// then the mean moment over 0.1-0.3 s (21 samples) against the exact liquid polygon's
 /// weight moment times 0.062 m. The same set-up as `cases/verify/static_tilt_*deg_3d.json`.
 fn tilt_3d(deg: f64) -> f64 {
+    tilt_3d_with(deg, SphTimeScheme::Symplectic)
+}
+
+fn tilt_3d_with(deg: f64, time_scheme: SphTimeScheme) -> f64 {
     let theta = deg.to_radians();
-    let cfg = SphConfig { phi_fill: theta, ..coarse() };
+    let cfg = SphConfig { phi_fill: theta, time_scheme, ..coarse() };
     let mut s = cfg.build_3d(Kinematics::held(0.0, theta, 0.0, 0.0), Some(0.3)).unwrap();
     s.settle(theta, 0.3).unwrap();
     let mut q = Vec::new();
@@ -170,7 +174,7 @@ fn tilt_3d(deg: f64) -> f64 {
     let mean = q.iter().sum::<f64>() / q.len() as f64;
     let exact = exact_tilt_moment(theta);
     let rel = mean / exact - 1.0;
-    eprintln!("3D static tilt {deg} deg, 8 across: Q {mean:.5} N m vs exact polygon x 0.062 m {exact:.5} N m ({:+.3}%)", 100.0 * rel);
+    eprintln!("3D static tilt {deg} deg, 8 across, {time_scheme:?}: Q {mean:.5} N m vs exact polygon x 0.062 m {exact:.5} N m ({:+.3}%)", 100.0 * rel);
     assert!(exact > 0.0, "destabilising");
     rel
 }
@@ -178,6 +182,14 @@ fn tilt_3d(deg: f64) -> f64 {
 #[test]
 fn static_tilt_5deg_matches_the_liquid_polygon_3d() {
     let rel = tilt_3d(5.0);
+    assert!(rel.abs() < 0.02, "{:.2}%", 100.0 * rel);
+}
+
+/// [`static_tilt_5deg_matches_the_liquid_polygon_3d`] with one force evaluation per step
+/// ([`SphTimeScheme::Pec`]), to the same bound.
+#[test]
+fn static_tilt_5deg_matches_the_liquid_polygon_3d_pec() {
+    let rel = tilt_3d_with(5.0, SphTimeScheme::Pec);
     assert!(rel.abs() < 0.02, "{:.2}%", 100.0 * rel);
 }
 

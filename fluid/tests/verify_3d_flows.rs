@@ -7,7 +7,7 @@
 
 use nalgebra::Complex;
 use slosh_fluid::depth_friction::friction_coefficient;
-use slosh_fluid::{Kinematics, Lanes, PairMode, PlateFlow, SphConfig, TankSphD};
+use slosh_fluid::{Kinematics, Lanes, PairMode, PlateFlow, SphConfig, SphTimeScheme, TankSphD};
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -235,6 +235,15 @@ fn check_plates(p: &PlateFlow, f: &PlateFigures, tol: f64, tol_rms: f64) {
 #[test]
 fn oscillatory_plate_flow_glycerin_matches_the_exact_profile() {
     let p = PlateFlow::default();
+    let f = plate_flow(&p, 2);
+    check_plates(&p, &f, 0.03, 0.01);
+}
+
+/// The glycerin plate flow with one force evaluation per step ([`SphTimeScheme::Pec`]),
+/// to the same bounds.
+#[test]
+fn oscillatory_plate_flow_glycerin_matches_the_exact_profile_pec() {
+    let p = PlateFlow { time_scheme: SphTimeScheme::Pec, ..Default::default() };
     let f = plate_flow(&p, 2);
     check_plates(&p, &f, 0.03, 0.01);
 }
