@@ -162,7 +162,7 @@ impl<L: Liquid> Component for LiquidComponent<L> {
             return Err(ComponentError::StepFailed { component: self.name.clone(), time: t, message: format!("asked to step from t = {t} s but the liquid is at t = {now} s") });
         }
         let impulse0 = self.liquid.impulse();
-        let k = RollKinematics { value: self.inputs.value, slope: self.inputs.slope };
+        let k: RollKinematics = self.inputs;
         self.liquid.advance(t, dt, k).map_err(|e| self.step_failed(t, e))?;
         let q = self.liquid.moment();
         if !q.is_finite() {

@@ -5,30 +5,27 @@
 use slosh_coupler::interface::ROLL_INPUTS;
 use slosh_coupler::{Causality, ComponentError, ValueRef, Variable};
 
-/// `phi, phi', phi''` at the step's start and their rates of change over the step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct RollInputs {
-    /// Values at the step's start [rad, rad/s, rad/s^2].
-    pub value: [f64; 3],
-    /// Their rates over the step [per s].
-    pub slope: [f64; 3],
-}
+use crate::liquid::RollKinematics;
 
-impl RollInputs {
+/// The component's roll inputs are the liquid's [`RollKinematics`]: the values at the
+/// step's start and their rates over the step; here the component's side of them.
+pub(crate) type RollInputs = RollKinematics;
+
+impl RollKinematics {
     /// The three input variables, value references 0, 1, 2.
-    pub fn variables() -> Vec<Variable> {
+    pub(crate) fn variables() -> Vec<Variable> {
         let what = ["roll angle of the tank", "roll rate", "roll acceleration"];
         ROLL_INPUTS.iter().zip(what).enumerate().map(|(k, (v, d))| v.variable(k as ValueRef, Causality::Input, d)).collect()
     }
 
     /// Whether `vr` is one of the inputs.
-    pub fn owns(vr: ValueRef) -> bool {
+    pub(crate) fn owns(vr: ValueRef) -> bool {
         vr <= 2
     }
 
     /// Sets input `vr` (held: its derivative is reset), refusing other references and
     /// non-finite values in the name of `component`.
-    pub fn set(&mut self, component: &str, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
+    pub(crate) fn set(&mut self, component: &str, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
         if !Self::owns(vr) {
             return Err(ComponentError::BadAccess { component: component.into(), value_ref: vr, reason: "is not an input".into() });
         }
@@ -41,7 +38,7 @@ impl RollInputs {
     }
 
     /// Sets the first time derivative of input `vr` over the next step.
-    pub fn set_derivative(&mut self, component: &str, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
+    pub(crate) fn set_derivative(&mut self, component: &str, vr: ValueRef, value: f64) -> Result<(), ComponentError> {
         if !Self::owns(vr) || !value.is_finite() {
             return Err(ComponentError::BadAccess { component: component.into(), value_ref: vr, reason: format!("derivative {value} refused (inputs are 0..2, finite)") });
         }
@@ -49,13 +46,8 @@ impl RollInputs {
         Ok(())
     }
 
-    /// The inputs `tau` seconds into the step.
-    pub fn at(&self, tau: f64) -> [f64; 3] {
-        [0, 1, 2].map(|k| self.value[k] + self.slope[k] * tau)
-    }
-
     /// Moves the inputs to the end of a step of `dt` and holds them there.
-    pub fn end_step(&mut self, dt: f64) {
+    pub(crate) fn end_step(&mut self, dt: f64) {
         self.value = self.at(dt);
         self.slope = [0.0; 3];
     }

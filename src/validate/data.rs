@@ -14,55 +14,11 @@ use super::jobs::sample_dir;
 use super::merge::figures_of_run;
 use super::plan::Plan;
 
-/// The benchmark's data file, relative to the `cases/` folder: the liquids' properties,
-/// their viscosities' uncertainties and the measured maxima the record does not hold.
+/// The benchmark's data file, relative to the `cases/` folder (embedded in the program by
+/// [`slosh_spheric9`], whose one typed value every default, preset and study reads).
 pub const BENCHMARK_DATA: &str = "data/spheric9.json";
 
-/// One liquid of the benchmark's data file.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct LiquidData {
-    /// Density [kg/m^3].
-    pub density: f64,
-    /// Dynamic viscosity [Pa s].
-    pub dynamic_viscosity: f64,
-    /// The viscosity's relative standard uncertainty.
-    pub viscosity_u_rel: f64,
-    /// The measured max |phi| by window (`0-20`, `0-30`) [deg], where the record holds
-    /// no history to take it from.
-    #[serde(default)]
-    pub measured_max_deg: Option<BTreeMap<String, f64>>,
-}
-
-/// The benchmark's data file.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct BenchmarkData {
-    /// Where the figures come from.
-    #[serde(rename = "_source")]
-    pub source: String,
-    /// The liquids by name.
-    pub liquids: BTreeMap<String, LiquidData>,
-}
-
-impl BenchmarkData {
-    /// Reads `cases/data/spheric9.json`.
-    pub fn load(cases: &Path) -> Result<Self> {
-        let f = cases.join(BENCHMARK_DATA);
-        let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read the benchmark data `{}`", f.display()))?;
-        serde_json::from_str(&text).map_err(|e| anyhow!("`{}`: {e}", f.display()))
-    }
-
-    /// A liquid's data; an unknown liquid is an error naming the known ones.
-    pub fn liquid(&self, name: &str) -> Result<&LiquidData> {
-        self.liquids.get(name).ok_or_else(|| anyhow!("the benchmark data has no liquid `{name}` (known: {})", self.liquids.keys().cloned().collect::<Vec<_>>().join(", ")))
-    }
-
-    /// A liquid's measured maxima over 0-20 and 0-30 s from the data file, if it has them.
-    pub fn measured_max(&self, name: &str) -> Option<[f64; 2]> {
-        let m = self.liquids.get(name)?.measured_max_deg.as_ref()?;
-        Some([*m.get("0-20")?, *m.get("0-30")?])
-    }
-}
+pub use slosh_spheric9::{LiquidData, Spheric9 as BenchmarkData};
 
 /// The encoder's step [deg] (benchmark document): a uniform quantisation error.
 pub const ENCODER_STEP_DEG: f64 = 0.018;

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::record::Column;
 use crate::run::{Status, Summary};
 use crate::vv::{self, Level};
-use super::data::{BENCHMARK_DATA, BenchmarkData, ENCODER_STEP_DEG, StoredFigures, StoredSample, measured_rolls};
+use super::data::{BENCHMARK_DATA, ENCODER_STEP_DEG, StoredFigures, StoredSample, measured_rolls};
 use super::jobs::sample_dir;
 use super::plan::{Plan, Sample, drive_override, level_role, resolutions};
 use super::report::{markdown, plot};
@@ -219,7 +219,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
     measured.insert("empty".to_string(), [empty_m.max_abs(20.0), empty_m.max_abs(30.0)]);
     measured.insert("water".to_string(), [water_m.max_abs(20.0), water_m.max_abs(30.0)]);
     let cases_dir = plan.record.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_default();
-    let data = BenchmarkData::load(&cases_dir)?;
+    let data = slosh_spheric9::data();
     for l in &plan.liquids {
         if l != "water" {
             let m = data.measured_max(l).ok_or_else(|| anyhow!("`{}`: no measured maxima for `{l}`", cases_dir.join(BENCHMARK_DATA).display()))?;

@@ -7,7 +7,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::identify;
-use super::data::{BenchmarkData, FILL_U_M, Stored, StoredSample};
+use super::data::{FILL_U_M, Stored, StoredSample};
 use super::{Drive, Settings, SphSamples};
 
 /// Whether the 2D SPH (with the wall friction, 12 across) is spot-checked on the input of
@@ -215,14 +215,14 @@ fn identify_rig(cases: &Path, out: &Path, verbose: bool) -> Result<RigUncertaint
 /// with the shallow-water model (0-30 s).
 fn calibrate_water(cases: &Path, out: &Path, drive: &str, verbose: bool) -> Result<Calibration> {
     let case_file = cases.join("spheric9_water_sw.json");
-    let overrides = vec![drive.to_string(), "fluid.tank.fill=0.092".to_string(), "output.plot=false".to_string()];
+    let overrides = vec![drive.to_string(), format!("fluid.tank.fill={}", slosh_spheric9::data().fill), "output.plot=false".to_string()];
     let params = ["fluid.tank.fill".to_string(), "structure.params.K_df+structure.params.B_phi".to_string()];
     let groups = identify::groups(&case_file, &overrides, &params)?;
     let s = identify::Settings { case_file, overrides, groups, window: Some((0.0, 30.0)), step: 0.05, tol: 1e-4, max_iterations: 60, verbose };
     let fit = identify::identify(&s, &out.join("calibrate_water")).context("calibrating on the water record")?;
     Ok(Calibration {
-        fill_m: 0.092 * fit.factors[0],
-        fill_range_m: fit.factor_range_10pct[0].map(|r| r * 0.092),
+        fill_m: slosh_spheric9::data().fill * fit.factors[0],
+        fill_range_m: fit.factor_range_10pct[0].map(|r| r * slosh_spheric9::data().fill),
         friction_factor: fit.factors[1],
         friction_range: fit.factor_range_10pct[1],
         correlation: fit.correlation[0][1],
@@ -245,7 +245,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     let drive_of = |liquid: &str| drives.iter().find(|d| d.liquid == liquid);
     let drive_override = |liquid: &str| drive_override(s.drive.as_str(), drive_of(liquid));
     let stored_all = StoredSample::load_all(&s.cases, s.drive.as_str())?;
-    let data = BenchmarkData::load(&s.cases)?;
+    let data = slosh_spheric9::data();
     let rho_water = data.liquid("water")?.density;
     for l in &s.liquids {
         data.liquid(l)?;
@@ -312,7 +312,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
     if let Some(c) = &calibration {
         for liquid in &s.liquids {
             let f = friction_factor_for(data.liquid(liquid)?.density, rho_water, c.friction_factor);
-            let ov = vec![format!("structure.params.K_df={}", 0.54 * f), format!("structure.params.B_phi={}", 0.326 * f), quiet.clone()];
+            let ov = vec![format!("structure.params.K_df={}", slosh_spheric9::data().rig.k_df * f), format!("structure.params.B_phi={}", slosh_spheric9::data().rig.b_phi * f), quiet.clone()];
             samples.push(Sample { id: calibrated_empty(liquid), liquid: "empty".into(), model: "empty".into(), role: format!("calibrated_{liquid}"), spacing: None, case: case_file(cases, "", "empty"), overrides: ov, run: true, stored: None, empty: None, checkpoint_every: None });
         }
     }
@@ -351,7 +351,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             // The inputs moved one at a time: (role, overrides, its empty tank).
             let mut inputs: Vec<(String, Vec<String>, String)> = Vec::new();
             for (sign, tag) in [(1.0, '+'), (-1.0, '-')] {
-                inputs.push((format!("fill{tag}"), vec![format!("fluid.tank.fill={}", 0.092 + sign * FILL_U_M)], "empty_nominal".into()));
+                inputs.push((format!("fill{tag}"), vec![format!("fluid.tank.fill={}", slosh_spheric9::data().fill + sign * FILL_U_M)], "empty_nominal".into()));
                 inputs.push((
                     format!("visc{tag}"),
                     vec![format!("fluid.liquid={{\"density\":{rho},\"dynamic_viscosity\":{}}}", mu * (1.0 + sign * u_mu))],
@@ -384,7 +384,7 @@ pub fn plan(s: &Settings) -> Result<Plan> {
             }
             if let Some(c) = &calibration {
                 let f = friction_factor_for(data.liquid(liquid)?.density, rho_water, c.friction_factor);
-                let extra = vec![format!("fluid.tank.fill={}", c.fill_m), format!("structure.params.K_df={}", 0.54 * f), format!("structure.params.B_phi={}", 0.326 * f)];
+                let extra = vec![format!("fluid.tank.fill={}", c.fill_m), format!("structure.params.K_df={}", slosh_spheric9::data().rig.k_df * f), format!("structure.params.B_phi={}", slosh_spheric9::data().rig.b_phi * f)];
                 samples.push(mk("calibrated", extra, None, &calibrated_empty(liquid), true));
             }
         }
