@@ -8,8 +8,17 @@ use std::path::Path;
 
 /// Runs `slosh run` on a case and returns its time series (t, phi, q) and stderr.
 fn run_case(case: &Path, out: &Path) -> (bool, Vec<(f64, f64, f64)>, String) {
+    run_case_with(case, out, &[])
+}
+
+/// [`run_case`] with `--set` overrides.
+fn run_case_with(case: &Path, out: &Path, sets: &[&str]) -> (bool, Vec<(f64, f64, f64)>, String) {
+    let mut args = vec!["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
     let o = command()
-        .args(["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
+        .args(&args)
         .output()
         .expect("slosh runs");
     let mut rows = Vec::new();
@@ -33,9 +42,13 @@ fn exact_tilt_moment(theta: f64) -> f64 {
 }
 
 fn tilt(deg: f64) {
+    tilt_with(deg, &[]);
+}
+
+fn tilt_with(deg: f64, sets: &[&str]) {
     let case = root().join(format!("cases/verify/static_tilt_{}deg.json", deg as i32));
     let dir = tempfile::tempdir().unwrap();
-    let (ok, rows, err) = run_case(&case, dir.path());
+    let (ok, rows, err) = run_case_with(&case, dir.path(), sets);
     assert!(ok, "{err}");
     let exact = exact_tilt_moment(deg.to_radians());
     // SPEC: destabilising, the same sign as theta.
@@ -44,7 +57,7 @@ fn tilt(deg: f64) {
     let tail: Vec<f64> = rows.iter().filter(|r| r.0 >= 1.5 - 1e-9).map(|r| r.2).collect();
     let q = tail.iter().sum::<f64>() / tail.len() as f64;
     let rel = (q - exact) / exact;
-    eprintln!("static tilt {deg} deg: Q_fluid {q:.5} N m, exact {exact:.5} N m, error {:.3}%", 100.0 * rel);
+    eprintln!("static tilt {deg} deg {sets:?}: Q_fluid {q:.5} N m, exact {exact:.5} N m, error {:.3}%", 100.0 * rel);
     assert!(rel.abs() < 0.02, "tilt {deg} deg: Q_fluid {q} N m vs exact {exact} N m ({:.2}%)", 100.0 * rel);
     // The summary names the particle count: the fill's area over dx^2, to a row.
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
@@ -65,6 +78,14 @@ fn static_tilt_5deg_matches_the_liquid_polygon() {
 #[test]
 fn static_tilt_10deg_matches_the_liquid_polygon() {
     tilt(10.0);
+}
+
+/// The 5 and 10 deg tilts with one force evaluation per step (`fluid.time_scheme =
+/// pec`), to the same bound.
+#[test]
+fn static_tilts_match_the_liquid_polygon_pec() {
+    tilt_with(5.0, &["fluid.time_scheme=\"pec\""]);
+    tilt_with(10.0, &["fluid.time_scheme=\"pec\""]);
 }
 
 #[test]
