@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use crate::error::FluidError;
 use crate::integrator::{Evaluate, Integrator};
 use crate::particles::{Particles, Rates};
+use crate::pec::Pec;
 
 /// Symplectic position-Verlet midpoint scheme.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -25,9 +26,9 @@ impl<const D: usize> Integrator<D> for Symplectic {
 
     fn advance(&self, p: &mut Particles<D>, rates: &mut Rates<D>, s: &mut Particles<D>, t: f64, dt: f64, eval: &mut Evaluate<'_, D>)
         -> Result<(), FluidError> {
-        predict(p, rates, s, dt);
-        eval(p, rates, t + 0.5 * dt)?;
-        correct(p, rates, s, dt);
+        // The one-evaluation scheme's step, then the rates of the new state for the next
+        // predictor.
+        Pec.advance(p, rates, s, t, dt, eval)?;
         eval(p, rates, t + dt)
     }
 }
