@@ -586,6 +586,12 @@ pub enum FluidConfig {
         /// midpoint's rates).
         #[serde(default)]
         time_scheme: slosh_fluid::SphTimeScheme,
+        /// The turbulence closure: `{"model": "none"}` (the default) or `{"model":
+        /// "sps"}`, the sub-particle-scale eddy viscosity of Dalrymple & Rogers (2006)
+        /// with DualSPHysics' constants (`smagorinsky` 0.12, `isotropic` 0.0066, either
+        /// may be given).
+        #[serde(default)]
+        turbulence: slosh_fluid::Turbulence,
         /// Gravity [m/s2].
         #[serde(default = "d_g")]
         gravity: f64,
@@ -1113,7 +1119,7 @@ impl FluidConfig {
     /// The solver configuration of an SPH fluid (an error for other models).
     pub fn sph_config(&self) -> Result<slosh_fluid::SphConfig> {
         let FluidConfig::Sph {
-            tank, liquid, resolution, h_over_dx, sound_speed, delta, artificial_viscosity, cfl, time_step, time_scheme, gravity, depth_friction, ..
+            tank, liquid, resolution, h_over_dx, sound_speed, delta, artificial_viscosity, cfl, time_step, time_scheme, turbulence, gravity, depth_friction, ..
         } =
             self
         else {
@@ -1150,6 +1156,7 @@ impl FluidConfig {
             periodic_z: false,
             extra_body: [0.0, 0.0],
             depth_friction: *depth_friction,
+            turbulence: *turbulence,
         })
     }
 }

@@ -10,6 +10,7 @@ use crate::morris1997::Morris1997;
 use crate::particles::Particles;
 use crate::solver::{Kinematics, Parts, Settings, Solver};
 use crate::integrator::SphTimeScheme;
+use crate::sps::Turbulence;
 use crate::tait::Tait;
 use crate::sph_liquid::TankSphD;
 use crate::tank::{box_wall_particles, box_wall_particles_periodic_z, channel_walls, fill_box, fill_column, wall_particles, Tank};
@@ -86,6 +87,9 @@ pub struct SphConfig {
     /// Friction of the front and back walls `depth` apart (a 2D model of the finite
     /// depth, [`crate::depth_friction`]); off by default.
     pub depth_friction: DepthFriction,
+    /// The turbulence closure ([`crate::sps`]); none by default.
+    #[serde(default)]
+    pub turbulence: Turbulence,
 }
 
 impl Default for SphConfig {
@@ -114,6 +118,7 @@ impl Default for SphConfig {
             periodic_z: false,
             extra_body: [0.0, 0.0],
             depth_friction: DepthFriction::default(),
+            turbulence: Turbulence::None,
         }
     }
 }
@@ -330,6 +335,7 @@ impl SphConfig {
             body_oscillation: [0.0, 0.0],
             depth_friction,
             reach,
+            turbulence: self.turbulence.closure(self.dx)?,
         };
         Solver::new(parts, set, Particles::<D>::new(fill.x, rho, fill.mass), walls.0, walls.1, kin)
     }

@@ -65,6 +65,7 @@ pub mod shallow_water;
 pub mod spec;
 mod solver;
 mod sph_liquid;
+pub mod sps;
 mod symplectic;
 mod tait;
 pub mod tank;
@@ -91,6 +92,7 @@ pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD, PARTICLES, 
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};
 pub use spec::LiquidSpec;
+pub use sps::{Sps, Turbulence};
 pub use shallow_water::{ShallowWater, ShallowWaterLiquid, ShallowWaterParams, ShallowWaterState, SwFriction, SwTimeScheme};
 pub use pec::Pec;
 pub use symplectic::Symplectic;

@@ -28,6 +28,7 @@ use crate::particles::Particles;
 use crate::solver::{Kinematics, Parts, Settings, Solver};
 use crate::sph_liquid::TankSphD;
 use crate::integrator::SphTimeScheme;
+use crate::sps::Turbulence;
 use crate::tait::Tait;
 use crate::tank::Tank;
 use crate::wendland_c2::WendlandC2;
@@ -60,6 +61,8 @@ pub struct PlateFlow {
     pub cfl: f64,
     /// The time scheme.
     pub time_scheme: SphTimeScheme,
+    /// The turbulence closure ([`crate::sps`]); none by default.
+    pub turbulence: Turbulence,
 }
 
 impl Default for PlateFlow {
@@ -82,6 +85,7 @@ impl Default for PlateFlow {
             delta: 0.1,
             cfl: 0.25,
             time_scheme: SphTimeScheme::Symplectic,
+            turbulence: Turbulence::None,
         }
     }
 }
@@ -212,6 +216,7 @@ impl PlateFlow {
             body_oscillation: [self.force, self.omega],
             depth_friction: [0.0, 0.0],
             reach: f64::INFINITY,
+            turbulence: self.turbulence.closure(dx)?,
         };
         Solver::new(parts, set, fluid, wx, wv, Kinematics::default())
     }

@@ -14,7 +14,7 @@
 //! `F_w` the force on the wall particle, summed per fluid particle in parallel and
 //! then over particles in index order, so results do not depend on the thread count.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
 use crate::density_diffusion::DensityDiffusion;
@@ -26,6 +26,7 @@ use crate::lanes::{self, arr, vector};
 use crate::pair;
 use crate::neighbours::{fill_rows, CellList, Grid, NeighbourList};
 use crate::particles::{Particles, Rates};
+use crate::sps::Sps;
 use crate::tank::Tank;
 use crate::viscosity::Viscosity;
 use crate::wall::{WallBoundary, WallState};
@@ -93,6 +94,8 @@ pub struct Settings {
     /// particles beyond it were left out ([`crate::tank::box_wall_particles`]); a particle
     /// above it stops the run with [`FluidError::ReachExceeded`]. Infinite = every wall.
     pub reach: f64,
+    /// The sub-particle-scale eddy viscosity ([`crate::sps`]); `None` = laminar only.
+    pub turbulence: Option<Sps>,
 }
 
 /// Counters of the work done.
@@ -198,6 +201,10 @@ struct Ctx<const D: usize, K, E, Dd, V, W> {
     fw: NeighbourList,
     wf: NeighbourList,
     kin: Kinematics,
+    /// With the SPS closure: each fluid particle's `tau / rho^2` and eddy viscosity
+    /// `nu_t` of the last evaluation (empty without it).
+    tau: Vec<SMatrix<f64, D, D>>,
+    nu_t: Vec<f64>,
     /// Moment (full depth) of each evaluation of the current step.
     q_evals: Vec<f64>,
     evaluations: u64,
@@ -340,6 +347,34 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
             *st = wall_bc.state(&s, &bw, &SVector::zeros(), |pp| eos.density(pp), rho0);
         });
         let (ff, fw, ws) = (&self.ff, &self.fw, &self.wall_state);
+        if let Some(sps) = &self.set.turbulence {
+            // The velocity gradient over the fluid and wall neighbours, then each
+            // particle's stress (crate::sps), before the forces that read it.
+            let walls_vol = &self.walls_vol;
+            (self.tau.par_iter_mut(), self.nu_t.par_iter_mut()).into_par_iter().with_min_len(FLUID_PIECE).enumerate().for_each(|(i, (ti, ni))| {
+                let (xi, vi) = (x[i], v[i]);
+                let mut g = SMatrix::<f64, D, D>::zeros();
+                let mut add = |xj: &SVector<f64, D>, vj: &SVector<f64, D>, volj: f64| {
+                    let r = image(xi - xj, per);
+                    let r2 = r.norm_squared();
+                    if r2 < s2 {
+                        let gw = r * kernel.grad_factor(r2.sqrt());
+                        g += (vj - vi) * gw.transpose() * volj;
+                    }
+                };
+                for &j in ff.of(i) {
+                    let j = j as usize;
+                    add(&x[j], &v[j], vol[j]);
+                }
+                for &w in fw.of(i) {
+                    let w = w as usize;
+                    add(&walls_x[w], &ws[w].v, walls_vol[w]);
+                }
+                (*ti, *ni) = sps.stress(&g, rho[i]);
+            });
+        }
+        let sps_on = self.set.turbulence.is_some();
+        let (tau, walls_vol) = (&self.tau, &self.walls_vol);
         let (diff, visc) = (&self.diffusion, &self.viscosity);
         let [lam_d, lam_m] = self.set.depth_friction;
         let friction = lam_d != 0.0 || lam_m != 0.0;
@@ -423,6 +458,31 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                 }
                 let mut q = 0.0;
                 view.walls(i, fw.of(i), ws, &mut a, &mut d, &mut q);
+                if sps_on {
+                    // The sub-particle stress: m (tau_i/rho_i^2 + tau_j/rho_j^2) grad W
+                    // from the fluid, m_w (tau_i/rho_i^2) grad W from the walls (which
+                    // feel its opposite at x_w).
+                    let ti = tau[i];
+                    for &j in ff.of(i) {
+                        let j = j as usize;
+                        let r = image(xi - x[j], per);
+                        let r2 = r.norm_squared();
+                        if r2 < s2 {
+                            a += (ti + tau[j]) * r * (m * kernel.grad_factor(r2.sqrt()));
+                        }
+                    }
+                    for &w in fw.of(i) {
+                        let w = w as usize;
+                        let xw = walls_x[w];
+                        let r = image(xi - xw, per);
+                        let r2 = r.norm_squared();
+                        if r2 < s2 {
+                            let aw = ti * r * (ws[w].rho * walls_vol[w] * kernel.grad_factor(r2.sqrt()));
+                            a += aw;
+                            q -= cross_z(&xw, &aw);
+                        }
+                    }
+                }
                 let mut acc = a + bi;
                 if friction {
                     // Depth-averaged front/back walls: (1 + lambda_m) a = a_2D - lambda_d v;
@@ -560,6 +620,8 @@ where
             fw: NeighbourList::default(),
             wf: NeighbourList::default(),
             kin,
+            tau: if set.turbulence.is_some() { vec![SMatrix::zeros(); n] } else { Vec::new() },
+            nu_t: if set.turbulence.is_some() { vec![0.0; n] } else { Vec::new() },
             q_evals: Vec::new(),
             evaluations: 0,
         };
@@ -685,7 +747,10 @@ where
         let (v2, a2) = self.fluid.v().par_iter().zip(self.rates.a.par_iter()).with_min_len(2048).map(|(v, a)| (v.norm_squared(), a.norm_squared())).reduce(|| (0.0, 0.0), |p, q| (p.0.max(q.0), p.1.max(q.1)));
         let (vmax, amax) = (v2.sqrt(), a2.sqrt());
         let mut best = (self.ctx.set.cfl * h / (self.ctx.eos.c0() + vmax), "acoustic CFL");
-        let nu = self.ctx.viscosity.nu_for_time_step();
+        // With the SPS closure the largest eddy viscosity of the last evaluation adds
+        // to the laminar one (the maximum is exact in any order).
+        let nu_t = self.ctx.nu_t.par_iter().with_min_len(2048).copied().reduce(|| 0.0, f64::max);
+        let nu = self.ctx.viscosity.nu_for_time_step() + nu_t;
         if nu > 0.0 {
             let dv = 0.125 * h * h / nu;
             if dv < best.0 {
@@ -876,8 +941,9 @@ where
     }
     /// Bytes held by the solver's arrays (particles, rates, the integrator's copy,
     /// pressures, volumes and body forces, neighbour lists, wall particles and their
-    /// states, and with [`PairMode::PairsOnce`] the half list, the entries' pair slots
-    /// and the per-pair terms), by capacity.
+    /// states, with [`PairMode::PairsOnce`] the half list, the entries' pair slots
+    /// and the per-pair terms, and with the SPS closure the stresses and eddy
+    /// viscosities), by capacity.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         let v = size_of::<SVector<f64, D>>();
@@ -889,7 +955,14 @@ where
         let pairs = self.ctx.pair_slot.capacity() * 4 + self.ctx.pair_terms.capacity() * size_of::<PairTerms<D>>();
         let walls = self.ctx.walls_x.capacity() * v + self.ctx.walls_vol.capacity() * 8 + self.ctx.wall_state.capacity() * size_of::<WallState<D>>();
         let cells = (self.wall_cells.start.capacity() + self.wall_cells.cells.capacity()) * 4;
-        fluid + lists + pairs + walls + cells
+        let sps = self.ctx.tau.capacity() * size_of::<SMatrix<f64, D, D>>() + self.ctx.nu_t.capacity() * 8;
+        fluid + lists + pairs + walls + cells + sps
+    }
+    /// With the SPS closure ([`Settings::turbulence`]), each fluid particle's eddy
+    /// viscosity `nu_t` of the last evaluation [m^2/s], in the particles' order; empty
+    /// without it.
+    pub fn eddy_viscosity(&self) -> &[f64] {
+        &self.ctx.nu_t
     }
     /// Wall particle states of the last evaluation.
     pub fn wall_states(&self) -> &[WallState<D>] {
@@ -1133,6 +1206,100 @@ mod tests {
             }
         }
         missing
+    }
+
+    /// A channel periodic along x, full, without gravity, on the start lattice, with the
+    /// velocity field `field` and the SPS closure on or off; the rates evaluated.
+    fn channel_with(sps: bool, field: impl Fn(&SVector<f64, 2>) -> SVector<f64, 2>) -> (SphConfig, crate::TankSph) {
+        let cfg = SphConfig {
+            tank: Tank { length: 0.04, height: 0.1, bottom: 0.0 },
+            fill: 0.1,
+            periodic_x: true,
+            gravity: 0.0,
+            dx: 0.002,
+            nu: 1e-6,
+            alpha: 0.0,
+            c0: 10.0,
+            depth: 1.0,
+            turbulence: if sps { crate::Turbulence::sps() } else { crate::Turbulence::None },
+            ..Default::default()
+        };
+        let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
+        let x = s.fluid.x().to_vec();
+        for (v, p) in s.fluid.v_mut().iter_mut().zip(&x) {
+            *v = field(p);
+        }
+        s.initialize(0.0).unwrap();
+        (cfg, s)
+    }
+
+    /// The particles two kernel supports from the walls (and, if `seam`, from the
+    /// periodic seam), which see a full lattice of fluid neighbours whose own
+    /// neighbours are fluid too.
+    fn interior(cfg: &SphConfig, x: &SVector<f64, 2>, seam: bool) -> bool {
+        let m = 2.0 * 2.0 * cfg.h();
+        let (lo, hi) = (cfg.tank.lo().x, cfg.tank.lo().x + cfg.tank.length);
+        x.y > m && x.y < cfg.tank.height - m && (!seam || (x.x > lo + m && x.x < hi - m))
+    }
+
+    /// Simple shear `u = gamma y` on the lattice: every interior particle's eddy
+    /// viscosity is `(C_s dx)^2 gamma` (the formula, `|S| = gamma`) within 0.5% (the SPH
+    /// gradient's lattice error); a rigid rotation has none (below 1e-9 of that scale).
+    #[test]
+    fn sps_eddy_viscosity_of_a_shear_and_a_rotation() {
+        let gamma = 5.0;
+        let (cfg, s) = channel_with(true, |p| SVector::<f64, 2>::new(gamma * p.y, 0.0));
+        let scale = (0.12 * cfg.dx).powi(2) * gamma;
+        let (mut n, mut worst) = (0, 0.0f64);
+        for (x, nu_t) in s.fluid.x().iter().zip(s.eddy_viscosity()) {
+            if interior(&cfg, x, false) {
+                n += 1;
+                worst = worst.max((nu_t / scale - 1.0).abs());
+            }
+        }
+        assert!(n > 500, "{n} interior particles");
+        eprintln!("SPS shear: {n} particles, worst {:.4}%; rotation next", 100.0 * worst);
+        assert!(worst < 5e-3, "shear: worst eddy viscosity error {:.3}%", 100.0 * worst);
+        let omega = 3.0;
+        let (cfg, s) = channel_with(true, |p| SVector::<f64, 2>::new(-omega * (p.y - 0.05), omega * (p.x - 0.02)));
+        let largest = s.fluid.x().iter().zip(s.eddy_viscosity()).filter(|(x, _)| interior(&cfg, x, true)).map(|(_, &nu)| nu).fold(0.0, f64::max);
+        eprintln!("SPS rotation: largest nu_t {largest:e} vs scale {:e}", (0.12 * cfg.dx).powi(2) * omega);
+        assert!(largest < 1e-9 * (0.12 * cfg.dx).powi(2) * omega, "rotation: eddy viscosity {largest:e}");
+        assert!(s.eddy_viscosity().iter().all(|nu| nu.is_finite()));
+    }
+
+    /// The SPS stress divergence of a parabolic shear `u = U (1 - (y - y_c)^2 / H^2)`:
+    /// with `u' = -2 U (y - y_c) / H^2`, the closure gives `tau_xy / rho = (C_s dx)^2 |u'| u'`
+    /// and `tau_yy / rho = tau_xx / rho = -(2/3) C_I dx^2 u'^2`, so
+    /// `a_x = -8 (C_s dx)^2 U^2 |y - y_c| / H^4` and
+    /// `a_y = -(16/3) C_I dx^2 U^2 (y - y_c) / H^4`. The difference of the rates with the
+    /// closure on and off matches both at the interior particles (beyond two supports
+    /// from the walls and from the centre line, where |u'| has its kink) within 3% of the
+    /// largest value.
+    #[test]
+    fn sps_stress_divergence_of_a_parabolic_shear() {
+        let (u, yc, hh) = (1.0, 0.05, 0.05);
+        let field = |p: &SVector<f64, 2>| SVector::<f64, 2>::new(u * (1.0 - (p.y - yc).powi(2) / (hh * hh)), 0.0);
+        let (cfg, on) = channel_with(true, field);
+        let (_, off) = channel_with(false, field);
+        assert_eq!(on.fluid.x(), off.fluid.x());
+        let m = 2.0 * 2.0 * cfg.h();
+        let (c2, ci) = ((0.12 * cfg.dx).powi(2), 0.0066 * cfg.dx * cfg.dx);
+        let ax = |y: f64| -8.0 * c2 * u * u * (y - yc).abs() / hh.powi(4);
+        let ay = |y: f64| -16.0 / 3.0 * ci * u * u * (y - yc) / hh.powi(4);
+        let (sx, sy) = (ax(m).abs(), ay(m).abs());
+        let (mut n, mut wx, mut wy) = (0, 0.0f64, 0.0f64);
+        for (i, x) in on.fluid.x().iter().enumerate() {
+            if interior(&cfg, x, false) && (x.y - yc).abs() > m {
+                n += 1;
+                let d = on.rates.a[i] - off.rates.a[i];
+                wx = wx.max((d.x - ax(x.y)).abs() / sx);
+                wy = wy.max((d.y - ay(x.y)).abs() / sy);
+            }
+        }
+        assert!(n > 300, "{n} particles");
+        eprintln!("SPS divergence: {n} particles, worst {:.3}% (x), {:.3}% (y)", 100.0 * wx, 100.0 * wy);
+        assert!(wx < 0.03 && wy < 0.03, "stress divergence: worst errors {:.2}% (x), {:.2}% (y) of the largest", 100.0 * wx, 100.0 * wy);
     }
 
     /// A 2D channel periodic along x: a particle near the right end finds its neighbours

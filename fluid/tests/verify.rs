@@ -1,6 +1,6 @@
 //! Verification of the solver against exact figures (run coarse, in release).
 
-use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, SphTimeScheme};
+use slosh_fluid::{Kinematics, Lanes, PairMode, SphConfig, SphTimeScheme, Turbulence};
 
 /// Hydrostatic tank at rest (SPHERIC tank, 92 mm of water, level), `across` particles
 /// across the depth, after a damped settling of `duration` seconds (`Solver::settle`).
@@ -10,7 +10,11 @@ fn settled_tank(across: f64, duration: f64) -> (SphConfig, slosh_fluid::TankSph)
 
 /// [`settled_tank`] with the time scheme given.
 fn settled_tank_with(across: f64, duration: f64, time_scheme: SphTimeScheme) -> (SphConfig, slosh_fluid::TankSph) {
-    let cfg = SphConfig { dx: 0.092 / across, time_scheme, ..Default::default() };
+    settled(SphConfig { dx: 0.092 / across, time_scheme, ..Default::default() }, duration)
+}
+
+/// The tank of `cfg` after a damped settling of `duration` seconds.
+fn settled(cfg: SphConfig, duration: f64) -> (SphConfig, slosh_fluid::TankSph) {
     let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
     s.settle(0.0, duration).unwrap();
     (cfg, s)
@@ -47,8 +51,30 @@ fn hydrostatic_tank_surface_level_and_pressure_pec() {
     hydrostatic_surface_level_and_pressure(SphTimeScheme::Pec);
 }
 
-fn hydrostatic_surface_level_and_pressure(scheme: SphTimeScheme) {
-    let (cfg, mut s) = settled_tank_with(10.0, 1.0, scheme);
+/// [`hydrostatic_tank_surface_level_and_pressure`] with the SPS closure
+/// ([`Turbulence::sps`]), to the same bounds. A tank at rest has no strain but the
+/// particles' residual noise (mm/s): the largest eddy viscosity stays below half of
+/// water's viscosity (measured 2.3e-7 m2/s, a quarter; the artificial viscosity that
+/// quiets the noise is 1.8e-4 m2/s), and the bottom pressure is the laminar run's within
+/// 0.01% (measured 953.424 Pa against 953.414 Pa).
+#[test]
+fn hydrostatic_tank_surface_level_and_pressure_sps() {
+    let laminar = hydrostatic_surface_level_and_pressure_with(SphConfig { dx: 0.092 / 10.0, ..Default::default() }).0;
+    let cfg = SphConfig { dx: 0.092 / 10.0, turbulence: Turbulence::sps(), ..Default::default() };
+    let (p, nu_t) = hydrostatic_surface_level_and_pressure_with(cfg);
+    eprintln!("tank at rest with SPS: bottom pressure {p:.3} Pa (laminar {laminar:.3} Pa), largest eddy viscosity {nu_t:.3e} m2/s");
+    assert!(nu_t < 0.5 * cfg.nu, "largest eddy viscosity {nu_t:e} m2/s");
+    assert!((p / laminar - 1.0).abs() < 1e-4, "bottom pressure {p} vs laminar {laminar}");
+}
+
+fn hydrostatic_surface_level_and_pressure(scheme: SphTimeScheme) -> f64 {
+    hydrostatic_surface_level_and_pressure_with(SphConfig { dx: 0.092 / 10.0, time_scheme: scheme, ..Default::default() }).0
+}
+
+/// The checks of [`hydrostatic_tank_surface_level_and_pressure`] on the tank of `cfg`;
+/// the bottom pressure and the largest eddy viscosity (0 without the closure).
+fn hydrostatic_surface_level_and_pressure_with(cfg: SphConfig) -> (f64, f64) {
+    let (cfg, mut s) = settled(cfg, 1.0);
     s.advance_to(5.0).unwrap();
     let (rho, g, h) = (cfg.rho0, cfg.gravity, cfg.fill);
     let p = bottom_pressure(&cfg, &s);
@@ -65,6 +91,7 @@ fn hydrostatic_surface_level_and_pressure(scheme: SphTimeScheme) {
     assert!(spread < 0.25 * cfg.dx, "surface heights {tops:?} spread {spread} m");
     // The level tank has no moment (symmetry), to a thousandth of the weight's lever.
     assert!(s.moment().abs() < 1e-3 * rho * g * h * 0.9 * 0.062 * 0.45, "moment {}", s.moment());
+    (p, s.eddy_viscosity().iter().copied().fold(0.0, f64::max))
 }
 
 /// Normal stress of the liquid on the bottom, over the middle |x| < 0.3 m (away from the
@@ -409,17 +436,25 @@ fn dam_break(time_scheme: SphTimeScheme) {
 /// during the start-up (t = 0.1 s) and at steady state (t = 1 s).
 #[test]
 fn poiseuille_start_up_at_glycerin_viscosity() {
-    poiseuille(SphTimeScheme::Symplectic);
+    poiseuille(SphTimeScheme::Symplectic, Turbulence::None);
 }
 
 /// [`poiseuille_start_up_at_glycerin_viscosity`] with one force evaluation per step
 /// ([`SphTimeScheme::Pec`]), to the same bounds.
 #[test]
 fn poiseuille_start_up_at_glycerin_viscosity_pec() {
-    poiseuille(SphTimeScheme::Pec);
+    poiseuille(SphTimeScheme::Pec, Turbulence::None);
 }
 
-fn poiseuille(time_scheme: SphTimeScheme) {
+/// [`poiseuille_start_up_at_glycerin_viscosity`] with the SPS closure
+/// ([`Turbulence::sps`]), to the same bounds (its eddy viscosity, `(0.12 dx)^2 |u'|`,
+/// is under 1e-4 of glycerin's here).
+#[test]
+fn poiseuille_start_up_at_glycerin_viscosity_sps() {
+    poiseuille(SphTimeScheme::Symplectic, Turbulence::sps());
+}
+
+fn poiseuille(time_scheme: SphTimeScheme, turbulence: Turbulence) {
     let (hh, nu, umax) = (0.02f64, 7.4e-4f64, 0.01f64);
     let f = 8.0 * nu * umax / (hh * hh);
     let cfg = SphConfig {
@@ -435,6 +470,7 @@ fn poiseuille(time_scheme: SphTimeScheme) {
         alpha: 0.0,
         depth: 1.0,
         time_scheme,
+        turbulence,
         ..Default::default()
     };
     let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();
@@ -448,7 +484,7 @@ fn poiseuille(time_scheme: SphTimeScheme) {
             worst = worst.max(e).max(v.y.abs() / umax);
         }
         let centre = exact(0.5 * hh, t);
-        eprintln!("Poiseuille ({time_scheme:?}) t = {t} s: centre-line exact {centre:.5} m/s, worst particle error {:.2}% of u_max", 100.0 * worst);
+        eprintln!("Poiseuille ({time_scheme:?}, {turbulence:?}) t = {t} s: centre-line exact {centre:.5} m/s, worst particle error {:.2}% of u_max", 100.0 * worst);
         assert!(worst < 0.01, "t = {t} s: worst velocity error {:.2}% of u_max", 100.0 * worst);
     }
 }

@@ -7,7 +7,7 @@
 
 use nalgebra::Complex;
 use slosh_fluid::depth_friction::friction_coefficient;
-use slosh_fluid::{Kinematics, Lanes, PairMode, PlateFlow, SphConfig, SphTimeScheme, TankSphD};
+use slosh_fluid::{Kinematics, Lanes, PairMode, PlateFlow, SphConfig, SphTimeScheme, TankSphD, Turbulence};
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -244,6 +244,15 @@ fn oscillatory_plate_flow_glycerin_matches_the_exact_profile() {
 #[test]
 fn oscillatory_plate_flow_glycerin_matches_the_exact_profile_pec() {
     let p = PlateFlow { time_scheme: SphTimeScheme::Pec, ..Default::default() };
+    let f = plate_flow(&p, 2);
+    check_plates(&p, &f, 0.03, 0.01);
+}
+
+/// The glycerin plate flow with the SPS closure ([`Turbulence::sps`]), to the same
+/// bounds: at this shear its eddy viscosity is under 1e-3 of glycerin's.
+#[test]
+fn oscillatory_plate_flow_glycerin_matches_the_exact_profile_sps() {
+    let p = PlateFlow { turbulence: Turbulence::sps(), ..Default::default() };
     let f = plate_flow(&p, 2);
     check_plates(&p, &f, 0.03, 0.01);
 }
