@@ -13,7 +13,7 @@
 //! pairs-once). On x86-64 the four-lane gathers are also compiled for AVX2, chosen at run
 //! time. On a periodic axis the separation is the minimum image, lane by lane.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use crate::density_diffusion::DensityDiffusion;
 use crate::kernel::Kernel;
@@ -67,6 +67,27 @@ pub(crate) fn from_wall<T: Real, const D: usize, V: Viscosity<D>>(
     (d, std::array::from_fn(|k| r[k] * sp + visc_w[k]))
 }
 
+/// A pair's term of the SPH velocity gradient of particle i (added):
+/// `[a][b] = (v_j - v_i)[a] (r f)[b] V_j`, `r = x_i - x_j`, `f` the kernel gradient factor.
+#[inline(always)]
+pub(crate) fn gradient<T: Real, const D: usize>(dv: &[T; D], r: &[T; D], f: T, vol_j: T) -> [[T; D]; D] {
+    std::array::from_fn(|a| std::array::from_fn(|b| dv[a] * (r[b] * f) * vol_j))
+}
+
+/// The sub-particle stress part of a pair on particle i (added, [`crate::sps`]):
+/// `(t r) c`, with `t = tau_i/rho_i^2 + tau_j/rho_j^2` and `c = m f` from a fluid
+/// neighbour, `t = tau_i/rho_i^2` and `c = rho_w V_w f` from a wall.
+#[inline(always)]
+pub(crate) fn stress<T: Real, const D: usize>(t: &[[T; D]; D], r: &[T; D], c: T) -> [T; D] {
+    std::array::from_fn(|k| dot(&t[k], r) * c)
+}
+
+/// A particle's `tau/rho^2` in every lane.
+#[inline(always)]
+fn splat_mat<T: Real, const D: usize>(t: &SMatrix<f64, D, D>) -> [[T; D]; D] {
+    std::array::from_fn(|a| std::array::from_fn(|b| T::splat(t[(a, b)])))
+}
+
 /// The neighbours of a block, lane by lane (the lanes past its end repeat the last one).
 #[inline(always)]
 fn lanes_of(block: &[u32]) -> [usize; 4] {
@@ -95,6 +116,9 @@ pub(crate) struct View<'a, const D: usize, K, Dd, V> {
     pub periodic: bool,
     /// How the gathers run: 1 lane, or 4 (portable, or AVX2 where the CPU has it).
     pub width: Width,
+    /// With the SPS closure, each fluid particle's `tau/rho^2` of this evaluation: the
+    /// fluid and wall gathers add the stress part ([`stress`]) after their other terms.
+    pub tau: Option<&'a [SMatrix<f64, D, D>]>,
 }
 
 /// How a gather runs.
@@ -202,6 +226,11 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
             let tp = pressure(m, pi, pj, ri, rj, f, &r);
             let (td, tv) = one_sided(self.diff, self.visc, m, f, &r, r2, &vij, ri, rj, volj, &bi);
             let (tp, td, tv): ([[f64; 4]; D], [f64; 4], [[f64; 4]; D]) = (tp.map(T::to_lanes), td.to_lanes(), tv.map(T::to_lanes));
+            let ts: Option<[[f64; 4]; D]> = self.tau.map(|tau| {
+                let ti = &tau[i];
+                let t: [[T; D]; D] = std::array::from_fn(|p| std::array::from_fn(|q| T::splat(ti[(p, q)]) + T::from_lanes(|l| tau[block[l.min(n - 1)] as usize][(p, q)])));
+                stress(&t, &r, m * f).map(T::to_lanes)
+            });
             for l in 0..block.len() {
                 if !T::holds(beyond, l) {
                     for k in 0..D {
@@ -210,6 +239,11 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
                     *d += td[l];
                     for k in 0..D {
                         a[k] += tv[k][l];
+                    }
+                    if let Some(ts) = &ts {
+                        for k in 0..D {
+                            a[k] += ts[k][l];
+                        }
                     }
                 }
             }
@@ -265,6 +299,12 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
             // The wall feels -m a_w at x_w.
             let tq = xw[0] * ta[1] - xw[1] * ta[0];
             let (td, ta, tq): ([f64; 4], [[f64; 4]; D], [f64; 4]) = (td.to_lanes(), ta.map(T::to_lanes), tq.to_lanes());
+            // The sub-particle stress from the wall (the wall feels its opposite at x_w).
+            let ts: Option<([[f64; 4]; D], [f64; 4])> = self.tau.map(|tau| {
+                let s = stress(&splat_mat::<T, D>(&tau[i]), &r, rw * volw * f);
+                let sq = xw[0] * s[1] - xw[1] * s[0];
+                (s.map(T::to_lanes), sq.to_lanes())
+            });
             for l in 0..block.len() {
                 if !T::holds(beyond, l) {
                     *d += td[l];
@@ -272,9 +312,77 @@ impl<const D: usize, K: Kernel<D>, Dd: DensityDiffusion<D>, V: Viscosity<D>> Vie
                         a[k] += ta[k][l];
                     }
                     *q -= tq[l];
+                    if let Some((ts, sq)) = &ts {
+                        for k in 0..D {
+                            a[k] += ts[k][l];
+                        }
+                        *q -= sq[l];
+                    }
                 }
             }
         }
+    }
+
+    /// Fluid particle i's SPH velocity gradient ([`gradient`]) over its fluid neighbours
+    /// `js` and its wall neighbours `ws` (with the velocity of their `states`), per
+    /// neighbour in list order, fluid first.
+    #[inline]
+    pub fn velocity_gradient(&self, i: usize, js: &[u32], ws: &[u32], states: &[WallState<D>]) -> SMatrix<f64, D, D> {
+        dispatch!(self, gradient_body, gradient_avx2, (i, js, ws, states))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn gradient_avx2<const P: bool>(&self, i: usize, js: &[u32], ws: &[u32], states: &[WallState<D>]) -> SMatrix<f64, D, D> {
+        self.gradient_body::<F4, P>(i, js, ws, states)
+    }
+
+    #[inline(always)]
+    fn gradient_body<T: Real, const P: bool>(&self, i: usize, js: &[u32], ws: &[u32], states: &[WallState<D>]) -> SMatrix<f64, D, D> {
+        let (xi, vi_) = (self.x[i], self.v[i]);
+        let mut g = SMatrix::<f64, D, D>::zeros();
+        // The block's terms added lane by lane, in list order.
+        let mut add = |t: [[T; D]; D], beyond: T::Mask, n: usize| {
+            let t: [[[f64; 4]; D]; D] = t.map(|row| row.map(T::to_lanes));
+            for l in 0..n {
+                if !T::holds(beyond, l) {
+                    for a in 0..D {
+                        for b in 0..D {
+                            g[(a, b)] += t[a][b][l];
+                        }
+                    }
+                }
+            }
+        };
+        for block in js.chunks(T::WIDTH) {
+            let s2 = T::splat(self.s2);
+            let vi: [T; D] = splat_vec(&vi_);
+            let idx = lanes_of(block);
+            let r = self.separation::<T, P>(&xi, &Self::load_vec::<T>(self.x, &idx));
+            let r2 = dot(&r, &r);
+            let beyond = r2.ge(s2);
+            if T::WIDTH == 1 && T::holds(beyond, 0) {
+                continue;
+            }
+            let f = self.kernel.grad_factor_of(r2.sqrt());
+            let dv = sub(&Self::load_vec::<T>(self.v, &idx), &vi);
+            add(gradient(&dv, &r, f, Self::load::<T>(self.vol, &idx)), beyond, block.len());
+        }
+        for block in ws.chunks(T::WIDTH) {
+            let s2 = T::splat(self.s2);
+            let vi: [T; D] = splat_vec(&vi_);
+            let idx = lanes_of(block);
+            let r = self.separation::<T, P>(&xi, &Self::load_vec::<T>(self.walls_x, &idx));
+            let r2 = dot(&r, &r);
+            let beyond = r2.ge(s2);
+            if T::WIDTH == 1 && T::holds(beyond, 0) {
+                continue;
+            }
+            let f = self.kernel.grad_factor_of(r2.sqrt());
+            let vw: [T; D] = std::array::from_fn(|k| T::from_lanes(|l| states[idx[l]].v[k]));
+            add(gradient(&sub(&vw, &vi), &r, f, Self::load::<T>(self.walls_vol, &idx)), beyond, block.len());
+        }
+        g
     }
 
     /// A wall particle's sums at `xw` over its fluid neighbours `fs` (`r = x_w - x_f`),

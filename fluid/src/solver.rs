@@ -338,6 +338,7 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                 Lanes::Native if lanes::has_avx2() => pair::Width::FourAvx2,
                 _ => pair::Width::Four,
             },
+            tau: None,
         };
         let view = &view;
         self.wall_state.par_iter_mut().with_min_len(WALL_PIECE).enumerate().for_each(|(w, st)| {
@@ -350,31 +351,13 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
         if let Some(sps) = &self.set.turbulence {
             // The velocity gradient over the fluid and wall neighbours, then each
             // particle's stress (crate::sps), before the forces that read it.
-            let walls_vol = &self.walls_vol;
             (self.tau.par_iter_mut(), self.nu_t.par_iter_mut()).into_par_iter().with_min_len(FLUID_PIECE).enumerate().for_each(|(i, (ti, ni))| {
-                let (xi, vi) = (x[i], v[i]);
-                let mut g = SMatrix::<f64, D, D>::zeros();
-                let mut add = |xj: &SVector<f64, D>, vj: &SVector<f64, D>, volj: f64| {
-                    let r = image(xi - xj, per);
-                    let r2 = r.norm_squared();
-                    if r2 < s2 {
-                        let gw = r * kernel.grad_factor(r2.sqrt());
-                        g += (vj - vi) * gw.transpose() * volj;
-                    }
-                };
-                for &j in ff.of(i) {
-                    let j = j as usize;
-                    add(&x[j], &v[j], vol[j]);
-                }
-                for &w in fw.of(i) {
-                    let w = w as usize;
-                    add(&walls_x[w], &ws[w].v, walls_vol[w]);
-                }
+                let g = view.velocity_gradient(i, ff.of(i), fw.of(i), ws);
                 (*ti, *ni) = sps.stress(&g, rho[i]);
             });
         }
-        let sps_on = self.set.turbulence.is_some();
-        let (tau, walls_vol) = (&self.tau, &self.walls_vol);
+        // The gathers add the stress part where the closure is on.
+        let view = &pair::View { tau: self.set.turbulence.is_some().then_some(&self.tau[..]), ..*view };
         let (diff, visc) = (&self.diffusion, &self.viscosity);
         let [lam_d, lam_m] = self.set.depth_friction;
         let friction = lam_d != 0.0 || lam_m != 0.0;
@@ -393,6 +376,19 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
             let pr = pair::pressure(m, p[i], p[j], rho[i], rho[j], f, &r);
             let (d, vv) = pair::one_sided(diff, visc, m, f, &r, r2, &vij, rho[i], rho[j], vol[j], &arr(&bodies[i]));
             Some((pr, d, vv))
+        };
+        // With the SPS closure, the stress part of neighbour j on particle i, exactly as
+        // the gather computes it (one lane), for the pairs-once path.
+        let stress_of = |i: usize, j: usize| -> Option<[f64; D]> {
+            let tau = view.tau?;
+            let r = pair::image(lanes::sub(&arr(&x[i]), &arr(&x[j])), per);
+            let r2 = lanes::dot(&r, &r);
+            if r2 >= s2 {
+                return None;
+            }
+            let f = kernel.grad_factor(r2.sqrt());
+            let t: [[f64; D]; D] = std::array::from_fn(|p| std::array::from_fn(|q| tau[i][(p, q)] + tau[j][(p, q)]));
+            Some(pair::stress(&t, &r, m * f))
         };
         let pairs_once = self.mode == PairMode::PairsOnce;
         if pairs_once {
@@ -443,6 +439,9 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                                 a -= vector(&pr);
                                 d += dd;
                                 a += vector(&vv);
+                                if let Some(ts) = stress_of(i, j as usize) {
+                                    a += vector(&ts);
+                                }
                             }
                             continue;
                         }
@@ -452,37 +451,15 @@ impl<const D: usize, K: Kernel<D>, E: EquationOfState, Dd: DensityDiffusion<D>, 
                         a -= t.p * SIDE_SIGN[side];
                         d += t.d[side];
                         a += t.v[side];
+                        if let Some(ts) = stress_of(i, j as usize) {
+                            a += vector(&ts);
+                        }
                     }
                 } else {
                     view.fluid(i, ff.of(i), &mut a, &mut d);
                 }
                 let mut q = 0.0;
                 view.walls(i, fw.of(i), ws, &mut a, &mut d, &mut q);
-                if sps_on {
-                    // The sub-particle stress: m (tau_i/rho_i^2 + tau_j/rho_j^2) grad W
-                    // from the fluid, m_w (tau_i/rho_i^2) grad W from the walls (which
-                    // feel its opposite at x_w).
-                    let ti = tau[i];
-                    for &j in ff.of(i) {
-                        let j = j as usize;
-                        let r = image(xi - x[j], per);
-                        let r2 = r.norm_squared();
-                        if r2 < s2 {
-                            a += (ti + tau[j]) * r * (m * kernel.grad_factor(r2.sqrt()));
-                        }
-                    }
-                    for &w in fw.of(i) {
-                        let w = w as usize;
-                        let xw = walls_x[w];
-                        let r = image(xi - xw, per);
-                        let r2 = r.norm_squared();
-                        if r2 < s2 {
-                            let aw = ti * r * (ws[w].rho * walls_vol[w] * kernel.grad_factor(r2.sqrt()));
-                            a += aw;
-                            q -= cross_z(&xw, &aw);
-                        }
-                    }
-                }
                 let mut acc = a + bi;
                 if friction {
                     // Depth-averaged front/back walls: (1 + lambda_m) a = a_2D - lambda_d v;

@@ -107,11 +107,16 @@ impl<const D: usize> SphLiquid<D> {
         }
         let name = format!("sph_{:05}.vtp", self.snapshot_index);
         let p = self.solver.particles();
-        let fields = [
+        let mut fields = vec![
             PointField::Scalar("pressure", self.solver.pressures()),
             PointField::Scalar("density", p.rho()),
             PointField::Vector("velocity", p.v()),
         ];
+        // With the SPS closure, each particle's eddy viscosity.
+        let nu_t = self.solver.eddy_viscosity();
+        if !nu_t.is_empty() {
+            fields.push(PointField::Scalar("eddy_viscosity", nu_t));
+        }
         write_vtp(&s.dir.join(&name), t, phi, p.x(), &fields)?;
         self.snapshot_times.truncate(self.snapshot_index);
         self.snapshot_times.push(t);

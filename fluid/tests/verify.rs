@@ -185,7 +185,7 @@ fn hydrostatic_tank_at_rest() {
 /// One and two rayon threads give bit-identical states, and so does each pair evaluated
 /// once ([`PairMode::PairsOnce`]) on 1 and 2 threads, and so do the gathers one neighbour
 /// at a time ([`Lanes::Scalar`]) and in portable blocks of four ([`Lanes::Portable`]),
-/// with and without the artificial viscosity's branch.
+/// with and without the artificial viscosity's branch, and with the SPS closure.
 #[test]
 fn one_and_two_threads_are_bit_identical() {
     let cfg = SphConfig { dx: 0.092 / 8.0, phi_fill: 0.1, ..Default::default() };
@@ -218,6 +218,17 @@ fn one_and_two_threads_are_bit_identical() {
     assert_ne!(n.save().to_bytes(), a.save().to_bytes(), "the artificial viscosity must act");
     assert_eq!(n.save().to_bytes(), s.save().to_bytes(), "with the artificial viscosity too");
     assert!(a.max_speed() > 0.01, "the liquid must be moving");
+    // With the SPS closure: its gradient and stress on every lane width, gather and
+    // pairs-once, 1 and 2 threads, the same bits; and it acts.
+    let sps = SphConfig { turbulence: Turbulence::sps(), ..cfg };
+    let n = run(&sps, 2, PairMode::Gather, Lanes::Native);
+    assert_ne!(n.save().to_bytes(), a.save().to_bytes(), "the SPS closure must act");
+    assert!(n.eddy_viscosity().iter().any(|&nu| nu > 0.0));
+    for c in [run(&sps, 1, PairMode::Gather, Lanes::Native), run(&sps, 1, PairMode::Gather, Lanes::Scalar), run(&sps, 2, PairMode::Gather, Lanes::Portable), run(&sps, 2, PairMode::PairsOnce, Lanes::Native), run(&sps, 1, PairMode::PairsOnce, Lanes::Scalar)] {
+        assert_eq!(n.save().to_bytes(), c.save().to_bytes(), "SPS: {:?} {:?}", c.pair_mode(), c.lanes());
+        assert_eq!(n.moment().to_bits(), c.moment().to_bits());
+        assert_eq!(n.eddy_viscosity(), c.eddy_viscosity());
+    }
 }
 
 /// A state serialised to bytes and read back is the same state, and a solver restored
