@@ -331,7 +331,8 @@ enum Command {
         /// Which benchmark: `spheric9`.
         #[arg(hide_possible_values = true)]
         name: Benchmark,
-        /// Models, comma separated: linear, sw, sph, sph_nofriction, sph3d.
+        /// Models, comma separated: linear, sw, sph, sph_nofriction, sph3d, sph_sps (the 2D SPH with
+        /// the SPS eddy viscosity), sph3d_sps.
         #[arg(long, value_delimiter = ',', default_value = "linear,sw,sph,sph_nofriction")]
         models: Vec<String>,
         /// Liquids, comma separated: water, oil, glycerin.

@@ -1245,6 +1245,50 @@ mod tests {
         assert!(s.eddy_viscosity().iter().all(|nu| nu.is_finite()));
     }
 
+    /// The 3D closure on the start lattice (a box periodic along z, no gravity):
+    /// a shear `u = gamma y` gives every interior particle the formula's eddy viscosity
+    /// within 0.5%, and a shear across the depth `u = gamma z` the same.
+    #[test]
+    fn sps_eddy_viscosity_of_a_shear_3d() {
+        let cfg = SphConfig {
+            tank: Tank { length: 0.04, height: 0.05, bottom: 0.0 },
+            fill: 0.04,
+            depth: 0.04,
+            periodic_z: true,
+            gravity: 0.0,
+            dx: 0.002,
+            nu: 1e-6,
+            alpha: 0.0,
+            c0: 10.0,
+            turbulence: crate::Turbulence::sps(),
+            ..Default::default()
+        };
+        let gamma = 5.0;
+        for axis in [1, 2] {
+            let mut s = cfg.build_3d(Kinematics::held(0.0, 0.0, 0.0, 0.0), None).unwrap();
+            let x = s.fluid.x().to_vec();
+            for (v, p) in s.fluid.v_mut().iter_mut().zip(&x) {
+                *v = SVector::<f64, 3>::new(gamma * p[axis], 0.0, 0.0);
+            }
+            s.initialize(0.0).unwrap();
+            let m = 2.0 * 2.0 * cfg.h();
+            let lo = cfg.tank.lo().x;
+            let inside = |p: &SVector<f64, 3>| p.x > lo + m && p.x < lo + cfg.tank.length - m && p.y > m && p.y < cfg.fill - m;
+            let scale = (0.12 * cfg.dx).powi(2) * gamma;
+            let (mut n, mut worst) = (0, 0.0f64);
+            for (p, nu_t) in s.fluid.x().iter().zip(s.eddy_viscosity()) {
+                // Across the depth the field jumps at the periodic seam: away from it too.
+                if inside(p) && (axis == 1 || (p.z.abs() < 0.5 * cfg.depth - m)) {
+                    n += 1;
+                    worst = worst.max((nu_t / scale - 1.0).abs());
+                }
+            }
+            eprintln!("SPS 3D shear along axis {axis}: {n} particles, worst {:.4}%", 100.0 * worst);
+            assert!(n > 50, "{n} interior particles");
+            assert!(worst < 5e-3, "3D shear (axis {axis}): worst eddy viscosity error {:.3}%", 100.0 * worst);
+        }
+    }
+
     /// The SPS stress divergence of a parabolic shear `u = U (1 - (y - y_c)^2 / H^2)`:
     /// with `u' = -2 U (y - y_c) / H^2`, the closure gives `tau_xy / rho = (C_s dx)^2 |u'| u'`
     /// and `tau_yy / rho = tau_xx / rho = -(2/3) C_I dx^2 u'^2`, so

@@ -30,8 +30,9 @@ pub use report::markdown;
 /// The liquids, in order.
 pub const LIQUIDS: [&str; 3] = ["water", "oil", "glycerin"];
 
-/// The models, in order.
-pub const MODELS: [&str; 5] = ["linear", "sw", "sph", "sph_nofriction", "sph3d"];
+/// The models, in order: `sph_sps` and `sph3d_sps` are the 2D and 3D SPH with the
+/// sub-particle-scale eddy viscosity (`slosh_fluid::sps`), its published constants.
+pub const MODELS: [&str; 7] = ["linear", "sw", "sph", "sph_nofriction", "sph3d", "sph_sps", "sph3d_sps"];
 
 /// Where the SPH samples' figures come from (`--sph`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

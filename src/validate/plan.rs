@@ -152,7 +152,11 @@ fn case_file(cases: &Path, liquid: &str, model: &str) -> PathBuf {
     }
 }
 
-/// The model's own overrides (the liquid for the linear case, the friction off, 3D).
+/// The override that turns the SPS closure on with its published constants.
+const SPS: &str = "fluid.turbulence={\"model\":\"sps\"}";
+
+/// The model's own overrides (the liquid for the linear case, the friction off, 3D, the
+/// SPS closure).
 fn model_overrides(liquid: &str, model: &str) -> Vec<String> {
     match model {
         "linear" => vec![format!("fluid.liquid=\"{liquid}\"")],
@@ -163,6 +167,14 @@ fn model_overrides(liquid: &str, model: &str) -> Vec<String> {
             "fluid.dimension=3".into(),
             "fluid.depth_friction={\"enabled\":false}".into(),
             "fluid.resolution={\"particles_across_depth\":8}".into(),
+        ],
+        // The published closure with its published constants (none tuned).
+        "sph_sps" => vec![SPS.into()],
+        "sph3d_sps" => vec![
+            "fluid.dimension=3".into(),
+            "fluid.depth_friction={\"enabled\":false}".into(),
+            "fluid.resolution={\"particles_across_depth\":16}".into(),
+            SPS.into(),
         ],
         _ => vec![],
     }
@@ -176,6 +188,9 @@ pub(super) fn resolutions(model: &str) -> (Vec<(f64, Vec<String>)>, usize, f64) 
         "linear" => (vec![(0.001, vec!["coupling.dt=0.001".into()]), (0.002, vec![]), (0.004, vec!["coupling.dt=0.004".into()])], 1, 2.0),
         "sw" => (vec![(1.0 / 400.0, vec!["fluid.cells=400".into()]), (1.0 / 200.0, vec![]), (1.0 / 100.0, vec!["fluid.cells=100".into()])], 1, 2.0),
         "sph" | "sph_nofriction" => (vec![across(48), across(36), across(24), across(16), (1.0 / 12.0, vec![])], 4, 1.0),
+        // The closure's eddy viscosity scales with the spacing squared: 12 and 24 across.
+        "sph_sps" => (vec![across(24), (1.0 / 12.0, vec![])], 1, 1.0),
+        "sph3d_sps" => (vec![(1.0 / 16.0, vec![])], 0, 1.0),
         _ => (vec![(1.0 / 8.0, vec![])], 0, 1.0),
     }
 }
