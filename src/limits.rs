@@ -56,6 +56,9 @@ pub struct MachineCosts {
     pub sph3_particle_step_s: f64,
     /// Speed-up of the SPH solver on two or more threads.
     pub sph_two_thread_speedup: f64,
+    /// How much an SPH step costs with the SPS eddy viscosity over one without (not
+    /// calibrated).
+    pub sph_sps_cost_factor: f64,
     /// Memory per 2D SPH particle, fluid or wall [bytes], with room.
     pub sph2_bytes_per_particle: f64,
     /// Memory per 3D SPH particle [bytes], with room.
@@ -188,7 +191,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
         output += steps * 4.0 * 40.0;
     }
     match &case.fluid {
-        Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, dimension, wall_reach, .. }) => {
+        Some(f @ FluidConfig::Sph { settling_time, vtk_interval, threads, dimension, wall_reach, turbulence, .. }) => {
             if let Ok(cfg) = f.sph_config() {
                 let (n, w) = sph_particles(&cfg, *dimension, *wall_reach);
                 let (cost, per_particle) = if *dimension == 3 {
@@ -204,6 +207,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
                 }
                 let fsteps = ((span + settling_time) / fdt).ceil();
                 let cost = if *threads >= 2 { cost[1] } else { cost[0] };
+                let cost = if matches!(turbulence, slosh_fluid::Turbulence::Sps { .. }) { cost * shipped().sph_sps_cost_factor } else { cost };
                 wall += fsteps * (n + w) * cost + (n + w) * costs.sph_build_s[usize::from(*dimension == 3)];
                 memory += (n + w) * per_particle;
                 if let Some(iv) = vtk_interval {
