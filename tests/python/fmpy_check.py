@@ -1,4 +1,4 @@
-"""fmpy side of the FMU cross-checks, driven by tests/fmu_fmpy.rs.
+"""fmpy side of the FMU cross-checks, driven by tests/integration/fmu_fmpy.rs.
 
     fmpy_check.py validate FMU                      -> JSON list of problems
     fmpy_check.py simulate FMU OUT.csv STOP STEP [--start name=value]... [--input CSV --mode ramp|held]

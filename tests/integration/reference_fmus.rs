@@ -8,16 +8,14 @@
 //!
 //! ```text
 //! SLOSH_REFERENCE_FMUS=/work/ext/reference-fmus/fmus SLOSH_PYTHON=$PWD/.venv/bin/python \
-//!     cargo test --release --test reference_fmus -- --ignored --nocapture
+//!     cargo test --release --test integration reference_fmus -- --ignored --nocapture
 //! ```
 //!
 //! docs/results/reference_fmus.md records how they were built and what this printed.
 
-mod fmu_common;
-
 use std::path::{Path, PathBuf};
 
-use fmu_common::*;
+use crate::fmu_common::*;
 use serde_json::json;
 use slosh_fluid::{LiquidComponent, RigidLiquid, RigidLiquidParams};
 use slosh_coupler::{Causality, CoSimulation, Component, Scheme, System};

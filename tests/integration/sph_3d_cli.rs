@@ -2,9 +2,7 @@
 //! at the coarsest 3D resolution (the CI smoke run), with its VTK series, and the 3D
 //! verification cases accepted by `slosh check`.
 
-mod common;
-
-use common::{command, root};
+use crate::common::{command, root};
 
 /// The overrides of `cases/presets/3d.json`, as `--set` arguments.
 fn preset_3d() -> Vec<String> {

@@ -3,13 +3,11 @@
 //! own summaries, the job array written, run line by line and merged back against a
 //! `--jobs` run, and bad options refused naming them.
 
-mod common;
-
-use common::{assert_fails_with, json, root, slosh};
+use crate::common::{assert_fails_with, json, root, slosh};
 
 /// Max |column| over t <= t_end in the measured record, read here.
 fn record_max(column: &str, t_end: f64) -> f64 {
-    let c = common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", column]);
+    let c = crate::common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", column]);
     c[0].iter().zip(&c[1]).filter(|(t, _)| **t <= t_end + 1e-9).fold(0.0f64, |m, (_, p)| m.max(p.abs()))
 }
 
@@ -27,7 +25,7 @@ fn linear_water_study_and_its_job_array_round_trip() {
     let a = tmp.path().join("a");
     let t0 = std::time::Instant::now();
     // The rig as `slosh validate` identified it (tests/data/validate_rig.json), so the
-    // test does not repeat the fit (tests/identify_cli.rs tests that).
+    // test does not repeat the fit (tests/integration/identify_cli.rs tests that).
     let out = slosh(&["validate", "spheric9", "--models", "linear", "--liquids", "water", "--jobs", "2", "--quiet", "--out", a.to_str().unwrap(), "--rig-from", "tests/data/validate_rig.json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     eprintln!("--jobs 2 study: {:.1} s", t0.elapsed().as_secs_f64());
@@ -367,8 +365,8 @@ fn period_in(c: &[f64], a: f64, b: f64) -> f64 {
 fn each_liquid_case_drives_at_the_period_its_0_16_s_roll_gives() {
     // The estimator re-derived from the records: the mass motion's mean period scaled by
     // the liquid roll's period over the empty roll's, 4-16 s; nothing after 16 s read.
-    let rec = common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "xi_m", "roll_empty_deg", "roll_water_deg"]);
-    let og = common::columns(&root().join("cases/data/spheric9_oil_glycerin_0-16s.csv"), &["t_s", "roll_oil_deg", "roll_glycerin_deg"]);
+    let rec = crate::common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "xi_m", "roll_empty_deg", "roll_water_deg"]);
+    let og = crate::common::columns(&root().join("cases/data/spheric9_oil_glycerin_0-16s.csv"), &["t_s", "roll_oil_deg", "roll_glycerin_deg"]);
     assert!(*og[0].last().unwrap() <= 16.0 + 1e-9, "the oil and glycerin records stop at 16 s (the rest is held back)");
     let xi = crossings(&rec[0], &rec[1]);
     let t_rec = (xi[xi.len() - 1] - xi[0]) / (xi.len() - 1) as f64;
@@ -477,7 +475,7 @@ fn stored_samples_are_data_and_the_cheapest_reruns_to_its_stored_numbers() {
     a.extend(["--set", end.as_str()]);
     let out = slosh(&a);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let c = common::columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"]);
+    let c = crate::common::columns(&dir.join("timeseries.csv"), &["t_s", "phi_rad"]);
     for (t, phi) in fp.t_s.iter().zip(&fp.phi_rad) {
         let i = c[0].iter().position(|x| (x - t).abs() < 1e-9).unwrap_or_else(|| panic!("{}: no row at {t}", s.id));
         assert!((c[1][i] - phi).abs() <= 1e-12 * phi.abs().max(1e-3), "{}: phi at {t} s is {} where the stored run has {phi}", s.id, c[1][i]);

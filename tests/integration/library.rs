@@ -1,9 +1,7 @@
 //! The application as a library: a shipped case loaded and run through `slosh`'s
 //! modules, without the program, against independent references.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 use slosh::case::Case;
 

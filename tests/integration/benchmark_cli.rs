@@ -2,9 +2,7 @@
 //! the indicator is computed against the empty tank, and the water run is analysed
 //! against the measured roll.
 
-mod common;
-
-use common::{command, root};
+use crate::common::{command, root};
 
 #[test]
 fn a_coarse_short_benchmark_writes_its_table_plot_and_analysis() {

@@ -25,13 +25,11 @@
 //! initialisation protocol, every FMU row with a liquid failed with `fmi2GetReal ... of a
 //! calculated variable is not allowed in state Instantiated`.
 
-mod fmu_common;
-
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use fmu_common::*;
+use crate::fmu_common::*;
 use serde_json::{json, Value};
 
 const SCHEMES: [&str; 3] = ["explicit_serial", "explicit_parallel", "implicit"];

@@ -4,8 +4,6 @@
 //! the program never panics, never aborts or hangs, exits 0, 1 or 2, and never leaves
 //! a folder whose files disagree. A fixed number of cases from a fixed seed.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering::SeqCst};
@@ -15,7 +13,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use serde_json::Value;
 
-use common::*;
+use crate::common::*;
 
 /// How many mutated cases the suite tries.
 const CASES: u32 = 128;

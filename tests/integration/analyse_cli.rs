@@ -2,9 +2,7 @@
 //! moment inferred from the measured empty-tank roll is nearly zero (the roll model is
 //! right without a liquid), the measured water roll's figures, and bad input.
 
-mod common;
-
-use common::{command, root};
+use crate::common::{command, root};
 
 use std::path::Path;
 use std::process::Command;
@@ -110,7 +108,7 @@ fn bad_analyses_are_refused_with_the_reason() {
 fn a_runs_lag_and_amplitude_against_the_measured_roll_are_recovered() {
     // A made-up run: the measured water roll, 60 ms late and 25% larger.
     let (lag, ratio) = (0.060, 1.25);
-    let c = common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "roll_water_deg"]);
+    let c = crate::common::columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "roll_water_deg"]);
     let (t, phi) = (&c[0], &c[1]);
     let shift = (lag / 1e-3f64).round() as usize;
     let tmp = tempfile::tempdir().unwrap();

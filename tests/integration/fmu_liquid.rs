@@ -4,12 +4,10 @@
 //! roll FMU with a liquid FMU and its roll agrees with `slosh run` of the same case; a
 //! liquid FMU in the case's fluid slot runs as the built-in liquid does.
 
-mod fmu_common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use fmu_common::*;
+use crate::fmu_common::*;
 
 /// `slosh fmu export CASE --slot fluid --out DIR [--set ...]`: the two FMUs' paths.
 fn export_liquid(case: &Path, dir: &Path, sets: &[&str]) -> (PathBuf, PathBuf) {

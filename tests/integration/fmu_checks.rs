@@ -2,13 +2,11 @@
 //! the importer uses (issue 12: FMU items of sections 1, 4 and 5). Each test failed
 //! before its fix.
 
-mod fmu_common;
-
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use fmu_common::*;
+use crate::fmu_common::*;
 use serde_json::json;
 use slosh_coupler::Component;
 use slosh_fmu::{FmuComponent, ImportOptions};

@@ -3,11 +3,9 @@
 //! values (and says which parameters the record cannot tell apart), and refuses bad
 //! input with errors that name it.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 /// A copy of the empty-tank case whose reference is `record` (columns t_s, phi_deg).
 fn case_with_record(dir: &Path, record: &[(f64, f64)], end_time: f64) -> std::path::PathBuf {

@@ -1,11 +1,9 @@
 //! Issue 12: resource limits, output folders that are never corrupted, interrupts,
 //! `check` catching what `run` refuses, and the messages.
 
-mod common;
-
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

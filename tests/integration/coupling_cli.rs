@@ -1,9 +1,7 @@
 //! End-to-end tests of the coupling features of the program: checkpoints and resume,
 //! `slosh stability`, and case-file errors of the coupling section.
 
-mod common;
-
-use common::{command, root};
+use crate::common::{command, root};
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

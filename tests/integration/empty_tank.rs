@@ -1,9 +1,7 @@
 //! The empty tank driven by the measured mass motion, end to end: `slosh run` against
 //! an independent integration of the SPEC's equation and against the measured roll.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn empty_tank_matches_an_independent_integration_and_the_measured_roll() {

@@ -3,9 +3,7 @@
 //! naming a bad shallow-water field, and the thin-layer friction against the SPEC's
 //! independent shallow-water model over glycerin's viscosity series.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 /// The coupled shallow-water case of `liquid`, run to `end_time`, with its data files'
 /// paths made absolute (the run's case lives in a temporary folder) and no plot.

@@ -2,9 +2,7 @@
 //! against an independent integration), a failing point is recorded and the others
 //! kept, and a bad value is refused before anything runs.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn a_dry_friction_sweep_of_the_empty_tank_matches_independent_integrations() {

@@ -1,9 +1,7 @@
 //! Bad input gives a clear error naming the field, file or line, a non-zero exit and
 //! no panic.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 /// Writes a case file into `dir` and returns its path.
 fn case_file(dir: &std::path::Path, name: &str, text: &str) -> String {

@@ -1,8 +1,6 @@
 //! End-to-end runs of the fluid verification cases in `cases/verify/` (coarse).
 
-mod common;
-
-use common::{command, root};
+use crate::common::{command, root};
 
 use std::path::Path;
 

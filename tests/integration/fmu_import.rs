@@ -1,12 +1,10 @@
 //! The importer: the exported roll FMU in the structure slot gives the native numbers
 //! to the bit; saved states; clear errors for malformed FMUs.
 
-mod fmu_common;
-
 use std::io::Write;
 use std::path::Path;
 
-use fmu_common::*;
+use crate::fmu_common::*;
 use slosh_structure::StructureComponent;
 use slosh_coupler::Component;
 use slosh_fmu::{FmuComponent, FmuError, ImportOptions};

@@ -1,9 +1,7 @@
 //! Cross-checks of the exported roll FMU and of the importer against fmpy (FMI's
 //! reference Python tool), with the Python side in `tests/python/fmpy_check.py`.
 
-mod fmu_common;
-
-use fmu_common::*;
+use crate::fmu_common::*;
 
 #[test]
 fn fmpy_validate_finds_no_problem() {

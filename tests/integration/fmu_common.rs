@@ -6,11 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-#[path = "../common.rs"]
-mod common;
-
 /// The repository root and the `slosh` program under test (the shared helpers).
-pub use common::{command as slosh, root};
+pub use crate::common::{command as slosh, root};
 
 /// The Python with fmpy and pythonfmu; the tests fail (not skip) without it.
 pub fn python() -> PathBuf {
@@ -36,8 +33,15 @@ pub fn fmpy(args: &[&str]) -> String {
 }
 
 /// A scratch folder for one test, emptied first (named after the test binary and the
-/// test, so that runs do not pile up).
+/// test, so that runs do not pile up). The tests are threads of one process: a name
+/// asked for twice in it panics, so that two tests never empty each other's folder.
 pub fn scratch(name: &str) -> PathBuf {
+    static TAKEN: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    {
+        let mut taken = TAKEN.lock().unwrap_or_else(|e| e.into_inner());
+        assert!(!taken.iter().any(|n| n == name), "the scratch folder {name} is another test's");
+        taken.push(name.to_string());
+    }
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{}-{name}", env!("CARGO_CRATE_NAME")));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
