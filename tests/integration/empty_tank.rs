@@ -3,6 +3,8 @@
 
 use crate::common::*;
 
+use slosh_reference::empty_tank::{independent_empty_tank, EmptyTank};
+
 #[test]
 fn empty_tank_matches_an_independent_integration_and_the_measured_roll() {
     let dir = tempfile::tempdir().unwrap();
@@ -17,7 +19,7 @@ fn empty_tank_matches_an_independent_integration_and_the_measured_roll() {
 
     let reference = independent_empty_tank(30.0, 0.540);
     let ref_max = reference.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
-    assert!((max30 - ref_max).abs() < 0.02, "max |phi| 0-30 s: slosh {max30} deg, independent {ref_max} deg");
+    assert!((max30 - ref_max).abs() < EmptyTank::TOLERANCE_DEG, "max |phi| 0-30 s: slosh {max30} deg, independent {ref_max} deg");
 
     // Point by point against the independent integration.
     let c = columns(&dir.path().join("timeseries.csv"), &["t_s", "phi_rad"]);
@@ -28,7 +30,7 @@ fn empty_tank_matches_an_independent_integration_and_the_measured_roll() {
         sq += (c[1][k].to_degrees() - p).powi(2);
     }
     let rms_ind = (sq / reference.len() as f64).sqrt();
-    assert!(rms_ind < 0.02, "RMS difference from the independent integration: {rms_ind} deg");
+    assert!(rms_ind < EmptyTank::TOLERANCE_DEG, "RMS difference from the independent integration: {rms_ind} deg");
     eprintln!("empty tank: max|phi| 0-30 s = {max30:.3} deg (independent {ref_max:.3}), RMS vs measured {rms:.3} deg, vs independent {rms_ind:.2e} deg");
 }
 
@@ -54,4 +56,16 @@ fn outputs_have_the_documented_columns_and_summary_keys() {
     for (t, x) in c[0].iter().zip(&c[1]).filter(|(t, _)| **t > 2.0) {
         assert!((x + 0.1 * (2.0 * std::f64::consts::PI * t / 1.957).sin()).abs() < 1e-12);
     }
+}
+
+/// The independent integration's rig is the SPEC's as the program reads it
+/// (`cases/data/spheric9.json`), and its mass motion the record's: the comparisons above
+/// give both the same equation and the same drive.
+#[test]
+fn the_independent_integration_has_the_programs_rig_and_drive() {
+    let (r, d) = (EmptyTank::spheric9(), slosh_spheric9::data());
+    assert_eq!((r.i0, r.m, r.s_g, r.b_phi, r.k_df, r.g), (d.rig.i0, d.rig.m, d.rig.s_g, d.rig.b_phi, d.rig.k_df, d.gravity));
+    let motion = slosh_reference::empty_tank::MassMotion::spheric9();
+    let c = columns(&root().join("cases/data/spheric9_T1-94_A100mm.csv"), &["t_s", "xi_m", "dxi_dt_m_s"]);
+    assert!(motion.t == c[0] && motion.xi == c[1] && motion.xi_dot == c[2], "the record read two ways");
 }

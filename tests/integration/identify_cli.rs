@@ -7,6 +7,8 @@ use std::path::Path;
 
 use crate::common::*;
 
+use slosh_reference::empty_tank::independent_empty_tank_with;
+
 /// A copy of the empty-tank case whose reference is `record` (columns t_s, phi_deg).
 fn case_with_record(dir: &Path, record: &[(f64, f64)], end_time: f64) -> std::path::PathBuf {
     let csv_path = dir.join("record.csv");

@@ -4,6 +4,8 @@
 
 use crate::common::*;
 
+use slosh_reference::empty_tank::{independent_empty_tank, EmptyTank};
+
 #[test]
 fn a_dry_friction_sweep_of_the_empty_tank_matches_independent_integrations() {
     let dir = tempfile::tempdir().unwrap();
@@ -37,7 +39,7 @@ fn a_dry_friction_sweep_of_the_empty_tank_matches_independent_integrations() {
         let max20 = p["max_abs_phi_deg"][0].as_f64().unwrap();
         let reference = independent_empty_tank(20.0, k_df);
         let ref_max = reference.iter().fold(0.0f64, |m, q| m.max(q.1.abs()));
-        assert!((max20 - ref_max).abs() < 0.02, "K_df = {k_df}: sweep {max20} deg, independent {ref_max} deg");
+        assert!((max20 - ref_max).abs() < EmptyTank::TOLERANCE_DEG, "K_df = {k_df}: sweep {max20} deg, independent {ref_max} deg");
         // Each point's own run folder holds its time series.
         let dir = std::path::PathBuf::from(p["dir"].as_str().unwrap());
         assert!(dir.join("timeseries.csv").is_file() && dir.join("summary.json").is_file());
