@@ -3,10 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
-/// The rig's roll equation with an empty tank (SPEC):
-/// `(I0 + m xi^2) phi'' = -2 m xi xi' phi' + g S_G sin(phi) - m g xi cos(phi) - B_phi phi'
-/// - K_df sign(phi')`, the dry friction `K_df` a set-valued moment that holds the tank
-/// when the other moments are smaller. SI units.
+/// The rig's roll equation with an empty tank (SPEC), in SI units:
+///
+/// ```text
+/// (I0 + m xi^2) phi'' = -2 m xi xi' phi' + g S_G sin(phi) - m g xi cos(phi) - B_phi phi' - K_df sign(phi')
+/// ```
+///
+/// the dry friction `K_df` a set-valued moment that holds the tank while the other
+/// moments are smaller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EmptyTank {
     /// Moment of inertia of the rig about the roll axis [kg m^2].
