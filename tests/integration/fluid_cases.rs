@@ -1,22 +1,15 @@
 //! End-to-end runs of the fluid verification cases in `cases/verify/` (coarse).
 
+use crate::at_rest;
 use crate::common::{command, root};
 
 use std::path::Path;
 
 /// Runs `slosh run` on a case and returns its time series (t, phi, q) and stderr.
 fn run_case(case: &Path, out: &Path) -> (bool, Vec<(f64, f64, f64)>, String) {
-    run_case_with(case, out, &[])
-}
-
-/// [`run_case`] with `--set` overrides.
-fn run_case_with(case: &Path, out: &Path, sets: &[&str]) -> (bool, Vec<(f64, f64, f64)>, String) {
-    let mut args = vec!["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
-    for s in sets {
-        args.extend(["--set", s]);
-    }
+    let args = ["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
     let o = command()
-        .args(&args)
+        .args(args)
         .output()
         .expect("slosh runs");
     let mut rows = Vec::new();
@@ -32,40 +25,31 @@ fn run_case_with(case: &Path, out: &Path, sets: &[&str]) -> (bool, Vec<(f64, f64
     (o.status.success(), rows, String::from_utf8_lossy(&o.stderr).into_owned())
 }
 
-/// The exact moment of the liquid on the tank held at `theta`: the SPEC's tank (900 x
-/// 508 mm, bottom 0.47 m below O) with 92 mm of water, the liquid polygon's weight moment
-/// for the 62 mm depth (`slosh_reference::tank`, independent of the solver).
-fn exact_tilt_moment(theta: f64) -> f64 {
-    slosh_reference::tank::TiltedTank::spheric9_water().moment(theta)
-}
-
+/// The program's run of `cases/verify/static_tilt_<deg>deg.json`: the liquid at rest,
+/// its moment (the mean over the last 0.5 s, once settled) against the liquid polygon's
+/// by the at-rest harness's bound for the 2D SPH liquid ([`crate::at_rest`]), and the
+/// particle counts of the summary.
 fn tilt(deg: f64) {
-    tilt_with(deg, &[]);
-}
-
-fn tilt_with(deg: f64, sets: &[&str]) {
     let case = root().join(format!("cases/verify/static_tilt_{}deg.json", deg as i32));
     let dir = tempfile::tempdir().unwrap();
-    let (ok, rows, err) = run_case_with(&case, dir.path(), sets);
+    let (ok, rows, err) = run_case(&case, dir.path());
     assert!(ok, "{err}");
-    let exact = exact_tilt_moment(deg.to_radians());
-    // SPEC: destabilising, the same sign as theta.
-    assert!(exact > 0.0);
-    // Mean over the last 0.5 s (the liquid has settled).
-    let tail: Vec<f64> = rows.iter().filter(|r| r.0 >= 1.5 - 1e-9).map(|r| r.2).collect();
-    let q = tail.iter().sum::<f64>() / tail.len() as f64;
-    let rel = (q - exact) / exact;
-    eprintln!("static tilt {deg} deg {sets:?}: Q_fluid {q:.5} N m, exact {exact:.5} N m, error {:.3}%", 100.0 * rel);
-    assert!(rel.abs() < 0.02, "tilt {deg} deg: Q_fluid {q} N m vs exact {exact} N m ({:.2}%)", 100.0 * rel);
-    // The summary names the particle count: the fill's area over dx^2, to a row.
+    let q: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.2)).collect();
+    at_rest::check(at_rest::bound("sph_2d"), &format!("slosh run static tilt {deg} deg"), &at_rest::tank(), deg.to_radians(), &q);
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     let n = summary["fluid"]["particles"].as_f64().expect("summary.fluid.particles");
-    let case_json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&case).unwrap()).unwrap();
+    assert_lattice(&case, n, summary["fluid"]["wall_particles"].as_f64().unwrap());
+}
+
+/// The particle count of a case's SPH liquid: the fill's area over dx^2, to a row; and
+/// some wall particles.
+fn assert_lattice(case: &Path, n: f64, wall: f64) {
+    let case_json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case).unwrap()).unwrap();
     let across = case_json["fluid"]["resolution"]["particles_across_depth"].as_f64().unwrap();
     let dx = 0.092 / across;
     let lattice = 0.9 * 0.092 / (dx * dx);
     assert!((n - lattice).abs() < 0.9 / dx + 1.0, "{n} particles vs {lattice} on the lattice");
-    assert!(summary["fluid"]["wall_particles"].as_f64().unwrap() > 0.0);
+    assert!(wall > 0.0);
 }
 
 #[test]
@@ -79,22 +63,20 @@ fn static_tilt_10deg_matches_the_liquid_polygon() {
 }
 
 /// The 5 and 10 deg tilts with one force evaluation per step (`fluid.time_scheme =
-/// pec`), to the same bound.
+/// pec`), to the same bound: the same cases' liquid, built as the program builds it, held
+/// by the at-rest harness over the [`slosh_fluid::Liquid`] interface (the program's path
+/// is the tests above), with the same particle counts.
 #[test]
 fn static_tilts_match_the_liquid_polygon_pec() {
-    tilt_with(5.0, &["fluid.time_scheme=\"pec\""]);
-    tilt_with(10.0, &["fluid.time_scheme=\"pec\""]);
-}
-
-#[test]
-fn exact_tilt_moment_is_destabilising_and_small_angle_consistent() {
-    // Small angle: M = rho g d (L^3/12 - L h (y_c) ...) theta; check sign and linearity only.
-    let (a, b) = (exact_tilt_moment(0.01), exact_tilt_moment(0.02));
-    assert!(a > 0.0 && (b / a - 2.0).abs() < 0.01, "{a} {b}");
-    // Free-surface lever: L^3/12 d rho g theta against the frozen-liquid restoring
-    // rho g L h d |y_c| theta, with y_c = -0.47 + 0.046 below O.
-    let lin = 998.0 * 9.81 * 0.062 * (0.9f64.powi(3) / 12.0 - 0.9 * 0.092 * 0.424) * 0.01;
-    assert!((a - lin).abs() < 0.01 * lin.abs(), "{a} vs {lin}");
+    use slosh_fluid::Liquid;
+    for deg in [5, 10] {
+        let case = format!("cases/verify/static_tilt_{deg}deg.json");
+        let (end, dt) = at_rest::times_of(&case);
+        let mut liquid = at_rest::sph_2d_of(&case, &["fluid.time_scheme=\"pec\""]);
+        at_rest::at_rest(&mut liquid, at_rest::bound("sph_2d"), &format!("{case}, pec"), &at_rest::tank(), f64::from(deg).to_radians(), end, dt);
+        let var = |name: &str| liquid.variable(liquid.variables().iter().position(|v| v.name == name).unwrap());
+        assert_lattice(&root().join(&case), var(slosh_fluid::PARTICLES), var(slosh_fluid::WALL_PARTICLES));
+    }
 }
 
 /// A case asking for too few particles across the depth, a negative viscosity, or a

@@ -6,8 +6,8 @@ use crate::common::*;
 use slosh::case::Case;
 
 /// The shallow-water liquid held at 5 deg stays at rest: every row's moment is the
-/// trapezoid's weight moment of `slosh_reference` (closed form, independent of the
-/// solver).
+/// liquid polygon's of `slosh_reference` (the trapezoid's in closed form, independent of
+/// the solver), by the at-rest harness's bound for shallow water.
 #[test]
 fn a_static_tilt_run_in_the_library_gives_the_exact_moment() {
     let case = Case::load_with(&root().join("cases/verify/static_tilt_5deg_sw.json"), &[]).unwrap();
@@ -15,11 +15,12 @@ fn a_static_tilt_run_in_the_library_gives_the_exact_moment() {
     let r = slosh::run::run(&case, dir.path(), false).unwrap();
     assert_eq!(r.summary.status, slosh::run::Status::Completed);
     let c = r.record.expect("run::run keeps the record").columns(&["t_s", "q_fluid_nm"]).unwrap();
-    let exact = slosh_reference::tank::TiltedTank::spheric9_water().moment_wet(5f64.to_radians()).unwrap();
-    assert!((exact - 1.369).abs() < 5e-4, "{exact}");
     assert_eq!(c[1].len(), 201);
-    let worst = c[1].iter().map(|q| (q - exact).abs()).fold(0.0, f64::max);
-    assert!(worst < 1e-10, "worst deviation {worst} N m from {exact} N m");
+    let rows: Vec<(f64, f64)> = c[0].iter().copied().zip(c[1].iter().copied()).collect();
+    let th = 5f64.to_radians();
+    let r = crate::at_rest::check(crate::at_rest::bound("shallow_water"), "slosh::run::run", &crate::at_rest::tank(), th, &rows);
+    let closed = crate::at_rest::tank().moment_wet(th).unwrap();
+    assert!((r.exact - closed).abs() < 1e-12 && (closed - 1.369).abs() < 5e-4, "{} {closed}", r.exact);
 }
 
 /// The linear-theory water case run by the library and by the program: the same time

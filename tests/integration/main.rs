@@ -13,6 +13,7 @@ mod common;
 mod fmu_common;
 
 mod analyse_cli;
+mod at_rest;
 mod bench_cli;
 mod benchmark_cli;
 mod cli_errors;

@@ -28,14 +28,13 @@ fn static_tilt_5deg_sw_gives_the_exact_moment() {
     let out = slosh(&["run", "cases/verify/static_tilt_5deg_sw.json", "--quiet", "--out", dir.path().to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let c = columns(&dir.path().join("timeseries.csv"), &["t_s", "q_fluid_nm"]);
-    // The trapezoid under h0 - x tan(5 deg) in the 0.9 m tank, 0.47 m below O, 62 mm deep.
+    // Every row against the liquid polygon (the trapezoid under h0 - x tan(5 deg) in the
+    // 0.9 m tank, 0.47 m below O, 62 mm deep), by the at-rest harness's bound.
     let th = 5f64.to_radians();
-    let (l, h0, yb) = (0.9f64, 0.092, -0.47);
-    let exact = 998.0 * 9.81 * 0.062 * th.sin() * (l.powi(3) / 12.0 + yb * h0 * l + 0.5 * h0 * h0 * l + th.tan().powi(2) * l.powi(3) / 24.0);
-    assert!((exact - 1.369).abs() < 5e-4);
-    let worst = c[1].iter().map(|q| (q - exact).abs()).fold(0.0, f64::max);
-    eprintln!("static tilt 5 deg, shallow water: exact {exact:.6} N m, worst deviation {worst:.2e} N m over {} rows", c[1].len());
-    assert!(worst < 1e-10, "{worst}");
+    let rows: Vec<(f64, f64)> = c[0].iter().copied().zip(c[1].iter().copied()).collect();
+    let r = crate::at_rest::check(crate::at_rest::bound("shallow_water"), "slosh run static tilt 5 deg", &crate::at_rest::tank(), th, &rows);
+    assert!((r.exact - 1.369).abs() < 5e-4);
+    assert_eq!(rows.len(), 201);
 }
 
 #[test]

@@ -101,6 +101,32 @@ impl TiltedTank {
         }
         Some(self.rho * self.g * self.depth * theta.sin() * (l.powi(3) / 12.0 + yb * h0 * l + 0.5 * h0 * h0 * l + t * t * l.powi(3) / 24.0))
     }
+
+    /// The slope of [`TiltedTank::moment`] at the level tank [N m/rad]: the free
+    /// surface's lever `L^3/12` against the frozen fill's `-L h |y_c|`, the centroid
+    /// `y_c = bottom + fill/2`: `rho g depth (L^3/12 + L h y_c)`.
+    pub fn small_angle_slope(&self) -> f64 {
+        let (l, h0) = (self.length, self.fill);
+        self.rho * self.g * self.depth * (l.powi(3) / 12.0 + l * h0 * (self.bottom + 0.5 * h0))
+    }
+
+    /// The moment of a liquid linear in the tilt [N m]: [`TiltedTank::small_angle_slope`]
+    /// times `theta`, what a first-order theory (the surface level in the world, the
+    /// weight's lever to first order) gives at any tilt.
+    pub fn moment_linear(&self, theta: f64) -> f64 {
+        self.small_angle_slope() * theta
+    }
+
+    /// The moment about O of the fill frozen as it lies in the level tank, tilted with the
+    /// tank by `theta` [N m]: the rectangle `length x fill`, its weight at its centroid
+    /// `(0, bottom + fill/2)`, restoring (the opposite sign of `theta`) while the centroid
+    /// is below O.
+    pub fn moment_frozen(&self, theta: f64) -> f64 {
+        let w = self.rho * self.g * self.length * self.fill * self.depth;
+        let cy = self.bottom + 0.5 * self.fill;
+        // Weight in the tank frame: w (-sin theta, -cos theta) at (0, cy); moment r x F.
+        w * cy * theta.sin()
+    }
 }
 
 #[cfg(test)]
@@ -124,5 +150,36 @@ mod tests {
         assert!(t.moment(15f64.to_radians()) > t.moment(10f64.to_radians()));
         let (a, _, _) = t.liquid_polygon(15f64.to_radians());
         assert!((a - 0.9 * 0.092).abs() < 1e-12);
+    }
+
+    /// The polygon's moment is destabilising, linear at small angles with the slope of
+    /// [`TiltedTank::small_angle_slope`], and that slope is the free-surface lever
+    /// `L^3/12 d rho g` against the frozen liquid's restoring `rho g L h d |y_c|`, with
+    /// `y_c = -0.47 + 0.046` below O, written out.
+    #[test]
+    fn exact_tilt_moment_is_destabilising_and_small_angle_consistent() {
+        let t = TiltedTank::spheric9_water();
+        let (a, b) = (t.moment(0.01), t.moment(0.02));
+        assert!(a > 0.0 && (b / a - 2.0).abs() < 0.01, "{a} {b}");
+        let lin = 998.0 * 9.81 * 0.062 * (0.9f64.powi(3) / 12.0 - 0.9 * 0.092 * 0.424) * 0.01;
+        assert!((a - lin).abs() < 0.01 * lin.abs(), "{a} vs {lin}");
+        assert!((t.moment_linear(0.01) - lin).abs() < 1e-12 * lin, "{} vs {lin}", t.moment_linear(0.01));
+        // The second-order terms: sin and the tan^2 of the closed form, under 1 % at 5 deg.
+        let th = 5f64.to_radians();
+        assert!((t.moment_linear(th) / t.moment(th) - 1.0).abs() < 0.01);
+    }
+
+    /// The frozen fill: the level tank's rectangle, 0.424 m below O, restoring, and at
+    /// small angles the polygon's moment less the free surface's `L^3/12` lever.
+    #[test]
+    fn the_frozen_fill_restores_by_its_weight_below_o() {
+        let t = TiltedTank::spheric9_water();
+        let th = 5f64.to_radians();
+        let w = 998.0 * 9.81 * 0.9 * 0.092 * 0.062;
+        assert!((t.moment_frozen(th) - (-w * 0.424 * th.sin())).abs() < 1e-12 * w);
+        assert!(t.moment_frozen(th) < 0.0 && t.moment_frozen(-th) > 0.0 && t.moment_frozen(0.0) == 0.0);
+        let free = 998.0 * 9.81 * 0.062 * 0.9f64.powi(3) / 12.0;
+        let e = 1e-3;
+        assert!(((t.moment(e) - t.moment_frozen(e)) / e - free).abs() < 1e-3 * free);
     }
 }
