@@ -459,10 +459,19 @@ fn stored_samples_are_data_and_the_cheapest_reruns_to_its_stored_numbers() {
             }
         }
     }
-    // The cheapest stored run with a fingerprint (fewest fluid particles), re-run for its
-    // first seconds: the solver must still give its numbers, or its figures are stale.
+    // The cheapest stored run with a fingerprint (fewest fluid particles), and the
+    // cheapest with the SPS closure, re-run for their first second: the solver must still
+    // give their numbers, or their figures are stale.
     let particles = |s: &slosh::validate::StoredSample| s.summary.as_ref().and_then(|v| v.fluid.clone().flatten()).map_or(u64::MAX, |f| f.particles);
-    let s = with_print.iter().min_by_key(|s| particles(s)).expect("a stored sample with a fingerprint");
+    let cheapest = with_print.iter().min_by_key(|s| particles(s)).expect("a stored sample with a fingerprint");
+    let sps = with_print.iter().filter(|s| s.overrides.iter().any(|o| o.starts_with("fluid.turbulence="))).min_by_key(|s| particles(s)).expect("a stored SPS sample with a fingerprint");
+    for s in [cheapest, sps] {
+        rerun_fingerprint(&cases, s);
+    }
+}
+
+/// Re-runs a stored sample to the last time of its fingerprint and checks the roll there.
+fn rerun_fingerprint(cases: &std::path::Path, s: &slosh::validate::StoredSample) {
     let fp = s.fingerprint.as_ref().unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("rerun");
