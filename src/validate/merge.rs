@@ -298,15 +298,16 @@ pub fn merge(dir: &Path, out: &Path) -> Result<Report> {
                 if from_recorded.is_some() {
                     note += "u_num from the same model's levels at the recorded drive (stored); ";
                 }
-                // One resolution only (the SPH without the wall friction): its u_num is
-                // taken from the same liquid's SPH with it, which differs only by the
-                // friction term, and the row says so.
-                let borrowed = if numerical.is_none() && from_recorded.is_none() && model == "sph_nofriction" {
+                // One resolution only (the SPH without the wall friction, or with the SPS
+                // closure): its u_num is taken from the same liquid's SPH, which differs
+                // only by the friction term or the closure, and the row says so.
+                let one_level_variant = model == "sph_nofriction" || model == "sph_sps";
+                let borrowed = if numerical.is_none() && from_recorded.is_none() && one_level_variant {
                     rows.iter().find(|r: &&Row| &r.liquid == liquid && r.model == "sph" && r.quantity == QUANTITIES[q]).and_then(|r| r.numerical.clone())
                 } else {
                     from_recorded
                 };
-                if borrowed.is_some() && model == "sph_nofriction" && !note.contains("recorded drive") {
+                if borrowed.is_some() && one_level_variant && !note.contains("recorded drive") {
                     note += "u_num borrowed from the sph row (one resolution run); ";
                 }
                 let u_num_used = numerical.as_ref().or(borrowed.as_ref()).map(|n| n.standard);
