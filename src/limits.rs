@@ -207,7 +207,7 @@ pub fn estimate_with(case: &Case, until: Option<f64>, costs: &Costs) -> Cost {
                 }
                 let fsteps = ((span + settling_time) / fdt).ceil();
                 let cost = if *threads >= 2 { cost[1] } else { cost[0] };
-                let cost = if matches!(turbulence, slosh_fluid::Turbulence::Sps { .. }) { cost * shipped().sph_sps_cost_factor } else { cost };
+                let cost = if turbulence.is_on() { cost * shipped().sph_sps_cost_factor } else { cost };
                 wall += fsteps * (n + w) * cost + (n + w) * costs.sph_build_s[usize::from(*dimension == 3)];
                 memory += (n + w) * per_particle;
                 if let Some(iv) = vtk_interval {

@@ -118,7 +118,7 @@ impl Default for SphConfig {
             periodic_z: false,
             extra_body: [0.0, 0.0],
             depth_friction: DepthFriction::default(),
-            turbulence: Turbulence::None,
+            turbulence: Turbulence::none(),
         }
     }
 }

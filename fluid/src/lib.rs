@@ -92,7 +92,7 @@ pub use sph_liquid::{Snapshots, SphLiquid, SphLiquidState, TankSphD, PARTICLES, 
 pub use linear_sloshing::{LinearSloshingLiquid, LinearSloshingState};
 pub use rigid_liquid::{RigidLiquid, RigidLiquidParams, RigidLiquidState};
 pub use spec::LiquidSpec;
-pub use sps::{Sps, Turbulence};
+pub use sps::{Sps, Turbulence, TurbulenceModel};
 pub use shallow_water::{ShallowWater, ShallowWaterLiquid, ShallowWaterParams, ShallowWaterState, SwFriction, SwTimeScheme};
 pub use pec::Pec;
 pub use symplectic::Symplectic;

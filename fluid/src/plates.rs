@@ -85,7 +85,7 @@ impl Default for PlateFlow {
             delta: 0.1,
             cfl: 0.25,
             time_scheme: SphTimeScheme::Symplectic,
-            turbulence: Turbulence::None,
+            turbulence: Turbulence::none(),
         }
     }
 }

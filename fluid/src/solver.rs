@@ -1198,7 +1198,7 @@ mod tests {
             alpha: 0.0,
             c0: 10.0,
             depth: 1.0,
-            turbulence: if sps { crate::Turbulence::sps() } else { crate::Turbulence::None },
+            turbulence: if sps { crate::Turbulence::sps() } else { crate::Turbulence::none() },
             ..Default::default()
         };
         let mut s = cfg.build(Kinematics::held(0.0, 0.0, 0.0, 0.0)).unwrap();

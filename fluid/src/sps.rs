@@ -28,22 +28,33 @@ use nalgebra::SMatrix;
 
 use crate::error::FluidError;
 
-/// The turbulence closure of the SPH liquid.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
-pub enum Turbulence {
-    /// None: the laminar viscosity only (the default).
+/// The turbulence closure of the SPH liquid: its model and the SPS constants (used by
+/// [`TurbulenceModel::Sps`] only). A struct with a unit-variant model, so that it reads as
+/// `{"model": "sps", "smagorinsky": 0.12}` in a case file and encodes in the liquids'
+/// binary state format too.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Turbulence {
+    /// `none` (the default) or `sps`.
+    #[serde(default)]
+    pub model: TurbulenceModel,
+    /// Smagorinsky constant `C_s` (0.12 by default, as in DualSPHysics).
+    #[serde(default = "default_smagorinsky")]
+    pub smagorinsky: f64,
+    /// Isotropic (Blin) constant `C_I` (0.0066 by default, as in DualSPHysics).
+    #[serde(default = "default_isotropic")]
+    pub isotropic: f64,
+}
+
+/// Which turbulence closure.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurbulenceModel {
+    /// None: the laminar viscosity only.
     #[default]
     None,
     /// The sub-particle-scale eddy viscosity ([`Sps`]).
-    Sps {
-        /// Smagorinsky constant `C_s` (0.12 by default, as in DualSPHysics).
-        #[serde(default = "default_smagorinsky")]
-        smagorinsky: f64,
-        /// Isotropic (Blin) constant `C_I` (0.0066 by default, as in DualSPHysics).
-        #[serde(default = "default_isotropic")]
-        isotropic: f64,
-    },
+    Sps,
 }
 
 fn default_smagorinsky() -> f64 {
@@ -53,24 +64,41 @@ fn default_isotropic() -> f64 {
     Sps::ISOTROPIC
 }
 
+impl Default for Turbulence {
+    /// No closure (the published SPS constants held for when one is chosen).
+    fn default() -> Self {
+        Self::none()
+    }
+}
+
 impl Turbulence {
-    /// The SPS closure with its published constants.
-    pub fn sps() -> Self {
-        Turbulence::Sps { smagorinsky: Sps::SMAGORINSKY, isotropic: Sps::ISOTROPIC }
+    /// No closure.
+    pub fn none() -> Self {
+        Self { model: TurbulenceModel::None, smagorinsky: Sps::SMAGORINSKY, isotropic: Sps::ISOTROPIC }
     }
 
-    /// The closure for particle spacing `dx` (`None` for [`Turbulence::None`]); an error
-    /// names a constant that is negative or not finite.
+    /// The SPS closure with its published constants.
+    pub fn sps() -> Self {
+        Self { model: TurbulenceModel::Sps, ..Self::none() }
+    }
+
+    /// Whether a closure is on.
+    pub fn is_on(&self) -> bool {
+        self.model != TurbulenceModel::None
+    }
+
+    /// The closure for particle spacing `dx` (`None` without one); an error names a
+    /// constant that is negative or not finite.
     pub fn closure(&self, dx: f64) -> Result<Option<Sps>, FluidError> {
-        match *self {
-            Turbulence::None => Ok(None),
-            Turbulence::Sps { smagorinsky, isotropic } => {
-                for (field, v) in [("turbulence.smagorinsky", smagorinsky), ("turbulence.isotropic", isotropic)] {
+        match self.model {
+            TurbulenceModel::None => Ok(None),
+            TurbulenceModel::Sps => {
+                for (field, v) in [("turbulence.smagorinsky", self.smagorinsky), ("turbulence.isotropic", self.isotropic)] {
                     if !(v.is_finite() && v >= 0.0) {
                         return Err(FluidError::InvalidConfig { field: field.into(), value: v, reason: "must be a finite number >= 0".into() });
                     }
                 }
-                Ok(Some(Sps::new(smagorinsky, isotropic, dx)))
+                Ok(Some(Sps::new(self.smagorinsky, self.isotropic, dx)))
             }
         }
     }
@@ -148,16 +176,23 @@ mod tests {
     }
 
     /// The case file's form: `{"model": "sps"}` takes the published constants, others
-    /// may be given, an unknown field or a negative constant is refused by name.
+    /// may be given, an unknown field or model or a negative constant is refused by name;
+    /// the binary state format (postcard, as the liquids' states and the liquid FMU's
+    /// spec) carries it both ways.
     #[test]
-    fn turbulence_reads_from_json() {
+    fn turbulence_reads_from_json_and_round_trips_in_postcard() {
         let t: Turbulence = serde_json::from_str(r#"{"model":"sps"}"#).unwrap();
         assert_eq!(t, Turbulence::sps());
         let t: Turbulence = serde_json::from_str(r#"{"model":"sps","smagorinsky":0.2}"#).unwrap();
-        assert_eq!(t, Turbulence::Sps { smagorinsky: 0.2, isotropic: 0.0066 });
-        assert_eq!(serde_json::from_str::<Turbulence>(r#"{"model":"none"}"#).unwrap(), Turbulence::None);
+        assert_eq!(t, Turbulence { smagorinsky: 0.2, ..Turbulence::sps() });
+        assert_eq!(serde_json::from_str::<Turbulence>(r#"{"model":"none"}"#).unwrap(), Turbulence::none());
         assert!(serde_json::from_str::<Turbulence>(r#"{"model":"sps","cs":0.1}"#).is_err());
-        let e = Turbulence::Sps { smagorinsky: -0.1, isotropic: 0.0 }.closure(0.01).unwrap_err();
+        assert!(serde_json::from_str::<Turbulence>(r#"{"model":"les"}"#).is_err());
+        let e = Turbulence { smagorinsky: -0.1, ..Turbulence::sps() }.closure(0.01).unwrap_err();
         assert!(e.to_string().contains("turbulence.smagorinsky"), "{e}");
+        for t in [Turbulence::none(), Turbulence { isotropic: 0.01, ..Turbulence::sps() }] {
+            let b = postcard::to_stdvec(&t).unwrap();
+            assert_eq!(postcard::from_bytes::<Turbulence>(&b).unwrap(), t);
+        }
     }
 }

@@ -447,14 +447,14 @@ fn dam_break(time_scheme: SphTimeScheme) {
 /// during the start-up (t = 0.1 s) and at steady state (t = 1 s).
 #[test]
 fn poiseuille_start_up_at_glycerin_viscosity() {
-    poiseuille(SphTimeScheme::Symplectic, Turbulence::None);
+    poiseuille(SphTimeScheme::Symplectic, Turbulence::none());
 }
 
 /// [`poiseuille_start_up_at_glycerin_viscosity`] with one force evaluation per step
 /// ([`SphTimeScheme::Pec`]), to the same bounds.
 #[test]
 fn poiseuille_start_up_at_glycerin_viscosity_pec() {
-    poiseuille(SphTimeScheme::Pec, Turbulence::None);
+    poiseuille(SphTimeScheme::Pec, Turbulence::none());
 }
 
 /// [`poiseuille_start_up_at_glycerin_viscosity`] with the SPS closure

@@ -24,7 +24,7 @@ fn bottom_pressure(cfg: &SphConfig, s: &TankSphD<3>) -> (f64, usize) {
 
 /// The exact moment of the liquid on the tank held at `theta` for the real 62 mm depth
 /// (SPEC): the liquid polygon's weight moment about O (`slosh_reference::tank`, the same
-/// reference as the 2D twin in `tests/fluid_cases.rs`, independent of the solver).
+/// reference as the 2D twin in `tests/integration/fluid_cases.rs` and the harness of `tests/integration/at_rest.rs`, independent of the solver).
 fn exact_tilt_moment(theta: f64) -> f64 {
     slosh_reference::tank::TiltedTank::spheric9_water().moment(theta)
 }
